@@ -90,6 +90,62 @@ def cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_sweep(sweep, args: argparse.Namespace):
+    """Run a validated sweep; returns (exit status, SweepResult or None)."""
+    from sloshsph.sweep import SweepSchedulerError, run_sweep
+
+    try:
+        result = run_sweep(sweep, scheduler=args.scheduler, quiet=args.quiet)
+    except SweepSchedulerError as e:
+        _error(str(e))
+        return 1, None
+    except KeyboardInterrupt:
+        print(f"{PROG}: sweep interrupted; run the same command again to resume "
+              f"(completed members are skipped)", file=sys.stderr)
+        return 130, None
+    total, failed = len(result.rows), result.failed
+    print(f"{PROG}: {total - len(failed)} of {total} members completed "
+          f"({len(result.skipped)} already done); table in {result.summary_csv}")
+    if failed:
+        _error(f"{len(failed)} member(s) failed: {', '.join(failed)} "
+               f"(errors in {result.summary_csv})")
+        return 1, result
+    return 0, result
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from sloshsph.sweep import load_sweep
+
+    sweep = load_sweep(args.sweep_file, out=args.out)  # ConfigError: exit 2, nothing run
+    return _run_sweep(sweep, args)[0]
+
+
+def cmd_rao(args: argparse.Namespace) -> int:
+    from sloshsph.rao import parse_ratios, plot_occurrence, plot_rao, rao_sweep
+
+    ratios = parse_ratios(args.ratios) if args.ratios is not None else None  # None: RAO_RATIOS
+    sweep = rao_sweep(args.depth_ratio, args.amplitude_ratio, ratios,
+                      parse_set_options(args.set), out=args.out)
+    status, result = _run_sweep(sweep, args)
+    if result is not None:
+        rao_png = plot_rao(result.rows, result.out / "rao.png")
+        occurrence_png = plot_occurrence(result.rows, result.out / "occurrence.png")
+        print(f"{PROG}: plots {rao_png} and {occurrence_png}")
+    return status
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from sloshsph.report import ExperimentError, write_report
+
+    try:
+        folder = write_report(args.run, args.experiment)
+    except (FileNotFoundError, ExperimentError) as e:  # not a run folder, bad CSV: exit 2
+        _error(str(e))
+        return 2
+    print(f"{PROG}: report in {folder / 'index.html'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog=PROG,
@@ -116,6 +172,31 @@ def build_parser() -> argparse.ArgumentParser:
     show_p.add_argument("case", nargs="?", default="C47", metavar="CASE", help=case_help)
     show_p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
     show_p.set_defaults(func=cmd_show)
+
+    report_p = commands.add_parser("report", help="figures, bore metrics and index.html for a run folder")
+    report_p.add_argument("run", metavar="RUN", help="run folder (written by sloshsph run)")
+    report_p.add_argument("--experiment", metavar="FILE.csv",
+                          help="experiment probe record to overlay: columns t (s) or t_over_T, and eta (m)")
+    report_p.set_defaults(func=cmd_report)
+
+    scheduler_help = "address of a running dask scheduler, e.g. tcp://host:8786 (default: a local cluster)"
+    sweep_p = commands.add_parser("sweep", help="run every member of a sweep file (dask.distributed)")
+    sweep_p.add_argument("sweep_file", metavar="SWEEP.toml", help="sweep file: base, out, [set], [vary]")
+    sweep_p.add_argument("--scheduler", metavar="ADDRESS", help=scheduler_help)
+    sweep_p.add_argument("--out", metavar="DIR", help="sweep folder (default: the file's out, else sweeps/<file stem>)")
+    sweep_p.add_argument("--quiet", action="store_true", help="no progress display")
+    sweep_p.set_defaults(func=cmd_sweep)
+
+    rao_p = commands.add_parser("rao", help="sweep omega/omega1 on the C47 tank; plot rao.png and occurrence.png")
+    rao_p.add_argument("--depth-ratio", type=float, default=0.06, metavar="H/L", help="fill depth over tank length (default 0.06)")
+    rao_p.add_argument("--amplitude-ratio", type=float, default=0.03, metavar="A/L", help="sway amplitude over tank length (default 0.03)")
+    rao_p.add_argument("--ratios", metavar="START:STOP:N|LIST",
+                       help="omega/omega1 values, START:STOP:COUNT or comma-separated (default 0.8:1.8:11)")
+    rao_p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
+    rao_p.add_argument("--scheduler", metavar="ADDRESS", help=scheduler_help)
+    rao_p.add_argument("--out", metavar="DIR", help="sweep folder (default: sweeps/rao-h<H/L>-a<A/L>)")
+    rao_p.add_argument("--quiet", action="store_true", help="no progress display")
+    rao_p.set_defaults(func=cmd_rao)
     return parser
 
 
