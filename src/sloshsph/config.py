@@ -205,7 +205,13 @@ class NumericsConfig(_Section):
     mls_condition_max: float = Field(
         4.0, ge=1, description="1, MLS correction used only where the moment matrix condition number is below this"
     )
-    filter: Literal["mls", "none"] = Field("mls", description='"mls" spatial density filter or "none"')
+    filter: Literal["mls", "delta", "none"] = Field(
+        "mls", description='"mls" density re-initialisation (METHOD.md section 6, option 1), "delta" diffusion term (option 3, M10) or "none"'
+    )
+    pressure_gradient: Literal["mls", "symmetric"] = Field(
+        "mls", description='set A momentum: "mls" corrected gradient (M7) or "symmetric" set B sum (M6) for every particle'
+    )
+    delta: float = Field(0.1, ge=0, le=1, description='1, delta-SPH coefficient of the "delta" filter (M10)')
     filter_interval: int = Field(1, ge=1, description="steps; re-initialise density every this many steps (1: the paper's 'at each time step')")
     filter_condition_max: float = Field(
         20.0, ge=1, description="1, the density filter uses MLS (M8) up to this condition number, Shepard beyond (the surface layer has about 6)"

@@ -82,6 +82,8 @@ class Simulation:
                            viscosity_alpha=cfg.numerics.viscosity_alpha,
                            kappa_max=cfg.numerics.mls_condition_max,
                            filter_condition_max=cfg.numerics.filter_condition_max,
+                           delta=cfg.numerics.delta if cfg.numerics.filter == "delta" else 0.0,
+                           mls_momentum=cfg.numerics.pressure_gradient == "mls",
                            mass=self.state.mass,
                            dv0=self.state.dv0)
         self.integrate = INTEGRATORS["rk4"]

@@ -120,6 +120,31 @@ def fill_ghosts(parent, kind, n, x, y, u, v, p, rho, dv, length, height, fx, fy,
 
 
 @nb.njit(cache=True)
+def ghost_density_gradients(parent, kind, n, rho, grad_rho, fx, fy, c0, out):
+    """Density gradient of each ghost for the delta-SPH term (M10 with M11 ghosts).
+
+    The ghost density rho_g = rho_i + G_h.(x_g - x_i), G_h = rho_i f/c0^2, continues the
+    parent's hydrostatic gradient across the wall, so G_h is kept; the rest of the parent's
+    gradient is mirrored like a vector (normal component reversed, both for corner images).
+    Then psi_ij vanishes for hydrostatic fields across the wall as it does inside.
+    """
+    inv_c2 = 1.0 / (c0 * c0)
+    for g in range(n):
+        i = parent[g]
+        k = kind[g]
+        hx = rho[i] * fx * inv_c2
+        hy = rho[i] * fy * inv_c2
+        rx = grad_rho[i, 0] - hx
+        ry = grad_rho[i, 1] - hy
+        if k == LEFT or k == RIGHT or k >= CORNER_LB:
+            rx = -rx
+        if k == BOTTOM or k == TOP or k >= CORNER_LB:
+            ry = -ry
+        out[g, 0] = hx + rx
+        out[g, 1] = hy + ry
+
+
+@nb.njit(cache=True)
 def build_ghosts(x, y, u, v, p, rho, dv, length, height, reach, fx, fy, rho0, c0,
                  gx, gy, gu, gv, gp, grho, gdv, parent, kind):
     """M11: images of every particle within ``reach`` of a wall, with their fields, into

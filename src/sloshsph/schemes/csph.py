@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ..physics.ghosts import count_ghosts, fill_ghosts, ghost_images
+from ..physics.ghosts import count_ghosts, fill_ghosts, ghost_density_gradients, ghost_images
 from ..physics.kernels import Kernel, kernel_w, kernel_w_dw
 from ..physics.mls import condition_number, sym3_inverse
 from ..physics.neighbours import Grid, build_cells, cell_of, verlet_list
@@ -30,7 +30,7 @@ def pressure_from_density(rho, rho0, c0):
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
 def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
-                 nstart, nidx, shep, binv, set_a, kappa, rho_m8):
+                 nstart, nidx, shep, binv, set_a, kappa, rho_m8, delta, rho, grad_rho):
     """Pass 1 for each fluid particle i (sums over fluid and ghosts, self included).
 
     M4: c_i = sum_k W_ik dV_k. M5: scaled moment matrix A_i and its inverse, kappa_i;
@@ -46,12 +46,26 @@ def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
     density there exactly, so the filter uses it up to kappa_filter (default 20: surface
     6.0, corner 7.7, two-row jet 9, METHOD.md section 3), while the evolution equations
     keep the stricter kappa_max that sends the surface to set B.
+
+    With ``delta`` the same loop also gives the renormalised density gradient of M10,
+    <grad rho>_i = L_i sum_j (rho_j - rho_i) grad W_ij dV_j with
+    L_i = [sum_j grad W_ij (x) (x_j - x_i) dV_j]^-1 (2x2), into ``grad_rho[i]``. It is exact
+    for linear (hydrostatic) density, so the diffusion term leaves hydrostatics alone. Where
+    L_i is near singular (condition number above kappa_filter: a splash particle with a
+    handful of neighbours) the gradient is set to zero, the plain Molteni-Colagrossi term.
     """
     r2max = support * support
     inv_h = 1.0 / h
     for i in nb.prange(nf):
         xi = x[i]
         yi = y[i]
+        rhoi = rho[i]
+        l00 = 0.0
+        l01 = 0.0
+        l10 = 0.0
+        l11 = 0.0
+        grx = 0.0
+        gry = 0.0
         a00 = 0.0
         a01 = 0.0
         a02 = 0.0
@@ -68,7 +82,22 @@ def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
             r2 = dxj * dxj + dyj * dyj
             if r2 >= r2max:
                 continue
-            wij = kernel_w(kind, math.sqrt(r2), h)
+            if delta:
+                r = math.sqrt(r2)
+                wij, dwij = kernel_w_dw(kind, r, h)
+                if r > 0.0:
+                    f = -dwij / r * dv[j]  # grad_i W_ij dV_j = f (x_j - x_i)
+                    gxv = f * dxj
+                    gyv = f * dyj
+                    l00 += gxv * dxj
+                    l01 += gxv * dyj
+                    l10 += gyv * dxj
+                    l11 += gyv * dyj
+                    drho = rho[j] - rhoi
+                    grx += drho * gxv
+                    gry += drho * gyv
+            else:
+                wij = kernel_w(kind, math.sqrt(r2), h)
             wv = wij * dv[j]
             sx = dxj * inv_h
             sy = dyj * inv_h
@@ -98,12 +127,22 @@ def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
         else:
             set_a[i] = False
             rho_m8[i] = m0 / a00
+        if delta:
+            det = l00 * l11 - l01 * l10
+            fro2 = l00 * l00 + l01 * l01 + l10 * l10 + l11 * l11
+            # 2x2 condition number (Frobenius): ||L^-1|| ||L|| = fro2/|det|
+            if det != 0.0 and fro2 <= kappa_filter * abs(det):
+                grad_rho[i, 0] = (l11 * grx - l01 * gry) / det
+                grad_rho[i, 1] = (-l10 * grx + l00 * gry) / det
+            else:
+                grad_rho[i, 0] = 0.0
+                grad_rho[i, 1] = 0.0
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
 def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
                h, support, kind, visc_coef, rho0, fx, fy, nstart, nidx,
-               dl, du, dvel):
+               dl, du, dvel, delta_coef, rho, grad_rho, mls_momentum):
     """Pass 2: evolution equations of each fluid particle.
 
     Set A (M7): D ln J/Dt = sum (u_j - u_i).G_j, Du/Dt = -(1/rho_i) sum (p_j - p_i) G_j with
@@ -111,6 +150,18 @@ def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
     section 3, form b). Set B (M6): D ln J/Dt = (1/c_i) sum (u_j - u_i).grad W_ij dV_j,
     Du/Dt = -(1/rho_i) sum (p_j/c_j + p_i/c_i) grad W_ij dV_j. Both add the Monaghan
     viscosity M9, f_v = alpha h c0 (rho0/rho_i) sum pi_ij grad W_ij dV_j, and f (M12).
+
+    With ``delta_coef`` = delta h c0 > 0, the delta-SPH diffusion of M10 (METHOD.md
+    section 6, option 3) D_i = delta h c0 sum psi_ij.grad W_ij dV_j enters through
+    D ln J/Dt = -(1/rho_i) D rho/Dt, i.e. d lnJ_i -= D_i/rho_i. Because
+    grad_i W_ij = F (x_j - x_i) with F = -W'/r, psi_ij.grad W_ij reduces to
+    [2(rho_j - rho_i) - (<grad rho>_i + <grad rho>_j).(x_j - x_i)] F. ``rho`` and
+    ``grad_rho`` cover fluid and ghosts (ghost values from ghosts.ghost_density_gradients).
+
+    ``mls_momentum`` False keeps set A's MLS divergence but gives every particle set B's
+    symmetric pressure sum (``numerics.pressure_gradient = "symmetric"``): the MLS pressure
+    gradient of M7 is not antisymmetric in i, j, so it neither conserves momentum nor
+    energy, and next to the free surface it feeds a growing mode (README, "Still water").
     """
     r2max = support * support
     inv_h = 1.0 / h
@@ -131,6 +182,10 @@ def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
         b21 = binv[i, 4]
         b22 = binv[i, 5]
         pc_i = pi_ / ci
+        rdi = rho[i]
+        gri_x = grad_rho[i, 0]
+        gri_y = grad_rho[i, 1]
+        diff = 0.0
         div = 0.0
         apx = 0.0
         apy = 0.0
@@ -157,6 +212,10 @@ def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
             pij = (duj * dxj + dvj * dyj) / (r2 + eps2)
             avx += pij * gx * vj
             avy += pij * gy * vj
+            if delta_coef > 0.0:
+                psi = 2.0 * (rho[j] - rdi) - ((gri_x + grad_rho[j, 0]) * dxj
+                                              + (gri_y + grad_rho[j, 1]) * dyj)
+                diff += psi * f * vj
             if use_a:
                 wv = wij * vj * inv_h
                 sx = dxj * inv_h
@@ -164,17 +223,17 @@ def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
                 gax = (b10 + b11 * sx + b12 * sy) * wv
                 gay = (b20 + b21 * sx + b22 * sy) * wv
                 div += duj * gax + dvj * gay
+            else:
+                div += (duj * gx + dvj * gy) * vj / ci
+            if use_a and mls_momentum:
                 dp = p[j] - pi_
                 apx += dp * gax
                 apy += dp * gay
             else:
-                div += (duj * gx + dvj * gy) * vj
                 s = (p[j] / shep[j] + pc_i) * vj
                 apx += s * gx
                 apy += s * gy
-        if not use_a:
-            div /= ci
-        dl[i] = div
+        dl[i] = div - delta_coef * diff / rhoi
         visc = visc_coef * rho0 / rhoi
         du[i] = -apx / rhoi + visc * avx + fx
         dvel[i] = -apy / rhoi + visc * avy + fy
@@ -262,7 +321,8 @@ class CSPH:
 
     def __init__(self, *, kernel: Kernel, h: float, length: float, height: float, rho0: float,
                  c0: float, viscosity_alpha: float, kappa_max: float, mass: np.ndarray,
-                 dv0: np.ndarray, filter_condition_max: float = 20.0, skin: float | None = None):
+                 dv0: np.ndarray, filter_condition_max: float = 20.0, skin: float | None = None,
+                 delta: float = 0.0, mls_momentum: bool = True):
         self.kernel = kernel
         self.h = float(h)
         self.support = kernel.support(h)
@@ -274,6 +334,10 @@ class CSPH:
         self.visc_coef = float(viscosity_alpha) * self.h * self.c0
         self.kappa_max = float(kappa_max)
         self.kappa_filter = float(filter_condition_max)
+        # delta-SPH (M10): coefficient delta h c0 of the diffusion term, 0 = off
+        self.delta = float(delta)
+        self.delta_coef = self.delta * self.h * self.c0
+        self.mls_momentum = bool(mls_momentum)
         self.mass = mass
         self.dv0 = dv0
         reach = self.support + self.skin
@@ -286,6 +350,7 @@ class CSPH:
         self.set_a = np.zeros(nf, dtype=np.bool_)
         self.kappa = np.empty(nf)
         self.rho_m8 = np.empty(nf)
+        self.grad_rho = np.zeros((nf, 2))
         self.last: Neighbourhood | None = None
         self._reuse = False
         self._structure = None  # (ng, cell_start, order, nstart, nidx, x_built, y_built)
@@ -302,6 +367,7 @@ class CSPH:
         self.ashep = np.empty(cap)
         self.parent = np.empty(cap, dtype=np.int64)
         self.kind = np.empty(cap, dtype=np.int64)
+        self.agrad = np.zeros((cap, 2))
 
     def begin_step(self) -> None:
         """The next evaluation rebuilds the neighbour structure; later ones reuse it."""
@@ -365,7 +431,8 @@ class CSPH:
         """Pass 1 (M4, M5, M8) on a neighbourhood."""
         moments_pass(nbh.n_fluid, nbh.x, nbh.y, nbh.dv, nbh.msum, self.h, self.support,
                      self.kernel.kind, self.kappa_max, self.kappa_filter, nbh.nstart, nbh.nidx,
-                     self.shep, self.binv, self.set_a, self.kappa, self.rho_m8)
+                     self.shep, self.binv, self.set_a, self.kappa, self.rho_m8,
+                     self.delta > 0.0, self.arho[:nbh.n_total], self.grad_rho)
 
     def rates(self, x, y, u, v, logj, body_force):
         """Full right-hand side; returns (du/dt, dv/dt, d lnJ/dt) for the fluid."""
@@ -379,9 +446,15 @@ class CSPH:
         dvel = np.empty(nf)
         dl = np.empty(nf)
         fx, fy = body_force
+        agrad = self.agrad[:nt]
+        if self.delta > 0.0:
+            agrad[:nf] = self.grad_rho
+            ghost_density_gradients(self.parent[nf:nt], self.kind[nf:nt], nt - nf, self.arho,
+                                    self.grad_rho, fx, fy, self.c0, agrad[nf:])
         rates_pass(nf, nbh.x, nbh.y, nbh.u, nbh.v, nbh.p, nbh.dv, shep, self.arho[:nf],
                    self.binv, self.set_a, self.h, self.support, self.kernel.kind,
-                   self.visc_coef, self.rho0, fx, fy, nbh.nstart, nbh.nidx, dl, du, dvel)
+                   self.visc_coef, self.rho0, fx, fy, nbh.nstart, nbh.nidx, dl, du, dvel,
+                   self.delta_coef, self.arho[:nt], agrad, self.mls_momentum)
         return du, dvel, dl
 
     def filtered_logj(self, x, y, u, v, logj, body_force):
