@@ -71,8 +71,10 @@ class ConfigError(ValueError):
 
 # ----------------------------------------------------------------------------- models
 
-_MODEL_CONFIG = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-"""Unknown keys are errors; a config never changes after validation (it is what was run)."""
+_MODEL_CONFIG = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
+"""Unknown keys are errors; a config never changes after validation (it is what was run).
+Strict types: TOML says what type a value is, so ``length = true``, ``length = "1.5"`` or
+``vtk = 1`` are wrong types, not values to convert (an integer is still a float)."""
 
 
 class _Section(BaseModel):
@@ -86,6 +88,12 @@ class _Section(BaseModel):
         if not isinstance(data, Mapping):
             return data  # a type error, reported by pydantic
         data = dict(data)
+        for name, value in data.items():  # numpy values from Python callers: plain types
+            if type(value).__module__ == "numpy" and hasattr(value, "tolist"):
+                data[name] = value.tolist()
+        for name, info in cls.model_fields.items():  # TOML arrays are lists; strict wants tuples
+            if isinstance(data.get(name), list) and _is_tuple(info.annotation):
+                data[name] = tuple(data[name])
         for group in EXCLUSIVE_GROUPS:
             section, _ = group[0].split(".")
             if section != cls._section:
@@ -100,6 +108,12 @@ class _Section(BaseModel):
                 elif not given:
                     data.pop(n, None)  # explicit None everywhere: fall back to the default
         return data
+
+
+def _is_tuple(annotation: Any) -> bool:
+    if get_origin(annotation) is tuple:
+        return True
+    return get_origin(annotation) is Union and any(_is_tuple(a) for a in get_args(annotation))
 
 
 class Block(_Section):
@@ -206,10 +220,10 @@ class NumericsConfig(_Section):
         4.0, ge=1, description="1, MLS correction used only where the moment matrix condition number is below this"
     )
     filter: Literal["mls", "delta", "none"] = Field(
-        "mls", description='"mls" density re-initialisation (METHOD.md section 6, option 1), "delta" diffusion term (option 3, M10) or "none"'
+        "delta", description='"mls" density re-initialisation (METHOD.md section 6, option 1), "delta" diffusion term (option 3, M10) or "none"'
     )
     pressure_gradient: Literal["mls", "symmetric"] = Field(
-        "mls", description='set A momentum: "mls" corrected gradient (M7) or "symmetric" set B sum (M6) for every particle'
+        "symmetric", description='set A momentum: "mls" corrected gradient (M7) or "symmetric" set B sum (M6) for every particle'
     )
     delta: float = Field(0.1, ge=0, le=1, description='1, delta-SPH coefficient of the "delta" filter (M10)')
     filter_interval: int = Field(1, ge=1, description="steps; re-initialise density every this many steps (1: the paper's 'at each time step')")
@@ -231,7 +245,7 @@ class RunConfig(_Section):
 class ProbesConfig(_Section):
     """Wave probes: free-surface elevation at fixed x in tank axes."""
 
-    x: tuple[float, ...] = Field((0.01, 0.05, 0.95, 0.99), description="m from the left wall")
+    x: tuple[float, ...] = Field((0.01, 0.05, 0.95, 0.99), min_length=1, description="m from the left wall")
     interval: float = Field(0.005, gt=0, description="s between probe samples")
 
 
@@ -244,6 +258,45 @@ class OutputConfig(_Section):
         None, gt=0, description="m, spacing of the eta(x) grid (default 2 dx)"
     )
     vtk: bool = Field(False, description="also write ParaView files")
+
+
+class CheckpointConfig(_Section):
+    """When the run folder receives checkpoint.npz, the state a run resumes from
+    (``sloshsph run --resume RUN``). A checkpoint is also written when a run is
+    interrupted (SIGINT, SIGTERM) and when it ends."""
+
+    interval: float = Field(0.0, ge=0, description="s of simulated time between checkpoints (0 = none by simulated time)")
+    wall_interval: float = Field(60.0, ge=0, description="s of wall-clock time between checkpoints (0 = none by wall time)")
+
+
+class WatchdogConfig(_Section):
+    """Limits that stop a run going unstable, with a message naming the cause, the time and
+    the particle, and the state saved to failed_state.npz. The defaults never stop the
+    built-in cases (measured: README, Reliability)."""
+
+    density_band: tuple[float, float] = Field(
+        (0.8, 1.2), description="1, stop when a particle's density leaves [lo, hi] times rho0"
+    )
+    max_speed_over_c0: float = Field(
+        0.5, gt=0, description="1, stop when max|u|/c0 exceeds this (the run log warns above 0.1)"
+    )
+    outside_distance: float = Field(
+        0.0, ge=0, description="m, stop when a particle is farther than this outside the tank after the wall safety net's mirror"
+    )
+    reflected_fraction: float = Field(
+        0.1, gt=0, le=1, description="1, stop when the safety net mirrors back more than this fraction of the particles in one step (1 = never)"
+    )
+    dt_min_ratio: float = Field(
+        1e-3, gt=0, lt=1, description="1, stop when the time step falls below this fraction of the acoustic step courant*h/c0"
+    )
+
+    @model_validator(mode="after")
+    def _band_contains_one(self) -> WatchdogConfig:
+        lo, hi = self.density_band
+        if not 0.0 < lo < 1.0 < hi:
+            raise ConfigError(f"[{lo}, {hi}] must satisfy 0 < lo < 1 < hi (times rho0)",
+                              key="watchdog.density_band")
+        return self
 
 
 class Config(_Section):
@@ -259,6 +312,8 @@ class Config(_Section):
     run: RunConfig = Field(default_factory=RunConfig, description="run length and threads")
     probes: ProbesConfig = Field(default_factory=ProbesConfig, description="wave probes")
     output: OutputConfig = Field(default_factory=OutputConfig, description="run folder contents")
+    checkpoint: CheckpointConfig = Field(default_factory=CheckpointConfig, description="checkpoints for resuming")
+    watchdog: WatchdogConfig = Field(default_factory=WatchdogConfig, description="limits that stop an unstable run")
 
     @field_validator("name")
     @classmethod
@@ -435,6 +490,9 @@ def _read_toml(path: Path) -> dict[str, Any]:
             return tomllib.load(f)
     except tomllib.TOMLDecodeError as e:  # its message carries line and column
         raise ConfigError(f"{path}: invalid TOML: {e}") from None
+    except UnicodeDecodeError as e:  # tomllib reads UTF-8 only
+        line = e.object[:e.start].count(b"\n") + 1
+        raise ConfigError(f"{path}: invalid TOML: not UTF-8 text (byte {e.start}, line {line})") from None
     except OSError as e:
         raise ConfigError(f"cannot read {path}: {e.strerror or e}") from None
 

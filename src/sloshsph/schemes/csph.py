@@ -30,7 +30,8 @@ def pressure_from_density(rho, rho0, c0):
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
 def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
-                 nstart, nidx, shep, binv, set_a, kappa, rho_m8, delta, rho, grad_rho):
+                 nstart, nidx, shep, binv, set_a, kappa, rho_m8, delta, rho, grad_rho,
+                 pair_w, pair_f):
     """Pass 1 for each fluid particle i (sums over fluid and ghosts, self included).
 
     M4: c_i = sum_k W_ik dV_k. M5: scaled moment matrix A_i and its inverse, kappa_i;
@@ -53,6 +54,10 @@ def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
     for linear (hydrostatic) density, so the diffusion term leaves hydrostatics alone. Where
     L_i is near singular (condition number above kappa_filter: a splash particle with a
     handful of neighbours) the gradient is set to zero, the plain Molteni-Colagrossi term.
+
+    The kernel of every listed pair is evaluated here once, into ``pair_w`` (W_ij) and
+    ``pair_f`` (F_ij = -W'(r)/r, so grad_i W_ij = F_ij (x_j - x_i)), both zero outside the
+    support and F zero for r = 0: pass 2 reads them instead of evaluating the kernel again.
     """
     r2max = support * support
     inv_h = 1.0 / h
@@ -81,12 +86,17 @@ def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
             dyj = y[j] - yi
             r2 = dxj * dxj + dyj * dyj
             if r2 >= r2max:
+                pair_w[kk] = 0.0
+                pair_f[kk] = 0.0
                 continue
+            r = math.sqrt(r2)
+            wij, dwij = kernel_w_dw(kind, r, h)
+            fij = -dwij / r if r > 0.0 else 0.0
+            pair_w[kk] = wij
+            pair_f[kk] = fij
             if delta:
-                r = math.sqrt(r2)
-                wij, dwij = kernel_w_dw(kind, r, h)
                 if r > 0.0:
-                    f = -dwij / r * dv[j]  # grad_i W_ij dV_j = f (x_j - x_i)
+                    f = fij * dv[j]  # grad_i W_ij dV_j = f (x_j - x_i)
                     gxv = f * dxj
                     gyv = f * dyj
                     l00 += gxv * dxj
@@ -96,8 +106,6 @@ def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
                     drho = rho[j] - rhoi
                     grx += drho * gxv
                     gry += drho * gyv
-            else:
-                wij = kernel_w(kind, math.sqrt(r2), h)
             wv = wij * dv[j]
             sx = dxj * inv_h
             sy = dyj * inv_h
@@ -142,7 +150,7 @@ def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
 @nb.njit(parallel=True, cache=True, fastmath=True)
 def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
                h, support, kind, visc_coef, rho0, fx, fy, nstart, nidx,
-               dl, du, dvel, delta_coef, rho, grad_rho, mls_momentum):
+               dl, du, dvel, delta_coef, rho, grad_rho, mls_momentum, pair_w, pair_f):
     """Pass 2: evolution equations of each fluid particle.
 
     Set A (M7): D ln J/Dt = sum (u_j - u_i).G_j, Du/Dt = -(1/rho_i) sum (p_j - p_i) G_j with
@@ -162,8 +170,9 @@ def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
     symmetric pressure sum (``numerics.pressure_gradient = "symmetric"``): the MLS pressure
     gradient of M7 is not antisymmetric in i, j, so it neither conserves momentum nor
     energy, and next to the free surface it feeds a growing mode (README, "Still water").
+
+    Kernel values come from pass 1 (``pair_w``, ``pair_f`` in neighbour-list order).
     """
-    r2max = support * support
     inv_h = 1.0 / h
     eps2 = 0.01 * h * h
     for i in nb.prange(nf):
@@ -195,16 +204,15 @@ def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
             j = nidx[kk]
             if j == i:
                 continue
+            f = pair_f[kk]
+            if f == 0.0:  # outside the support, or coincident
+                continue
             dxj = x[j] - xi
             dyj = y[j] - yi
             r2 = dxj * dxj + dyj * dyj
-            if r2 >= r2max or r2 == 0.0:
-                continue
-            r = math.sqrt(r2)
             vj = dv[j]
-            wij, dwij = kernel_w_dw(kind, r, h)
-            # grad_i W_ij = dW/dr (x_i - x_j)/r
-            f = -dwij / r
+            wij = pair_w[kk]
+            # grad_i W_ij = dW/dr (x_i - x_j)/r = f (x_j - x_i)
             gx = f * dxj
             gy = f * dyj
             duj = u[j] - ui
@@ -351,6 +359,8 @@ class CSPH:
         self.kappa = np.empty(nf)
         self.rho_m8 = np.empty(nf)
         self.grad_rho = np.zeros((nf, 2))
+        self.pair_w = np.empty(0)
+        self.pair_f = np.empty(0)
         self.last: Neighbourhood | None = None
         self._reuse = False
         self._structure = None  # (ng, cell_start, order, nstart, nidx, x_built, y_built)
@@ -428,11 +438,16 @@ class CSPH:
         return nb_
 
     def moments(self, nbh: Neighbourhood) -> None:
-        """Pass 1 (M4, M5, M8) on a neighbourhood."""
+        """Pass 1 (M4, M5, M8) on a neighbourhood; also fills the pair kernel values."""
+        npairs = nbh.nidx.size
+        if self.pair_w.size < npairs:
+            self.pair_w = np.empty(int(1.2 * npairs))
+            self.pair_f = np.empty(int(1.2 * npairs))
         moments_pass(nbh.n_fluid, nbh.x, nbh.y, nbh.dv, nbh.msum, self.h, self.support,
                      self.kernel.kind, self.kappa_max, self.kappa_filter, nbh.nstart, nbh.nidx,
                      self.shep, self.binv, self.set_a, self.kappa, self.rho_m8,
-                     self.delta > 0.0, self.arho[:nbh.n_total], self.grad_rho)
+                     self.delta > 0.0, self.arho[:nbh.n_total], self.grad_rho,
+                     self.pair_w, self.pair_f)
 
     def rates(self, x, y, u, v, logj, body_force):
         """Full right-hand side; returns (du/dt, dv/dt, d lnJ/dt) for the fluid."""
@@ -454,7 +469,8 @@ class CSPH:
         rates_pass(nf, nbh.x, nbh.y, nbh.u, nbh.v, nbh.p, nbh.dv, shep, self.arho[:nf],
                    self.binv, self.set_a, self.h, self.support, self.kernel.kind,
                    self.visc_coef, self.rho0, fx, fy, nbh.nstart, nbh.nidx, dl, du, dvel,
-                   self.delta_coef, self.arho[:nt], agrad, self.mls_momentum)
+                   self.delta_coef, self.arho[:nt], agrad, self.mls_momentum,
+                   self.pair_w, self.pair_f)
         return du, dvel, dl
 
     def filtered_logj(self, x, y, u, v, logj, body_force):
