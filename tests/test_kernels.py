@@ -173,3 +173,24 @@ def test_fused_value_and_derivative(name, support, _ratio, h):
         assert dw == pytest.approx(k.dw(r, h), rel=1e-13, abs=1e-14 / h**3)
         if r >= support * h * (1 + 1e-12):
             assert (w, dw) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("name", ["gaussian", "wendland"])
+def test_pair_cache_rebuilds_value_and_gradient_factor(name):
+    # kernel_pair/kernel_from_pair (the two-pass scheme's one-number-per-pair cache) must
+    # give W and F = -W'/r of M2/M3 to round-off, and zeros outside the support.
+    from sloshsph.physics.kernels import kernel_from_pair, kernel_pair
+
+    k = get_kernel(name)
+    h = 0.013
+    for r in np.linspace(1e-4, 1.2 * k.support(h), 97):
+        w, f, s = kernel_pair(k.kind, r * r, h)
+        w2, f2 = kernel_from_pair(k.kind, s, h)
+        if r >= k.support(h):
+            assert w == f == s == 0.0
+            continue
+        ref_w, ref_dw = k.w(r, h), k.dw(r, h)
+        scale = k.w(0.0, h)
+        assert abs(w - ref_w) < 1e-13 * scale and abs(w2 - ref_w) < 1e-13 * scale
+        assert abs(f - (-ref_dw / r)) < 1e-12 * scale / h**2
+        assert abs(f2 - (-ref_dw / r)) < 1e-12 * scale / h**2

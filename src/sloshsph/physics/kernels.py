@@ -106,6 +106,42 @@ def kernel_w_dw(kind, r, h):
     return wendland_w_dw(r, h)
 
 
+@nb.njit(cache=True, fastmath=True)
+def kernel_pair(kind, r2, h):
+    """(W, F, s) of a pair at squared distance r2, for the two-pass scheme.
+
+    F = -W'(r)/r, so grad_i W_ij = F (x_j - x_i); s is one number from which
+    ``kernel_from_pair`` rebuilds W and F without another exponential or square root:
+    the Gaussian's exp(-q^2) (M2, which needs no sqrt at all, it depends on r^2 only) or
+    Wendland's t = 1 - q/2 (M3). Outside the support all three are 0.
+    """
+    if kind == GAUSSIAN:
+        q2 = r2 / (h * h)
+        if q2 >= 9.0:
+            return 0.0, 0.0, 0.0
+        e = math.exp(-q2)
+        c = _GAUSS_NORM / (h * h)
+        return c * (e - _E9), 2.0 * c * e / (h * h), e
+    q = math.sqrt(r2) / h
+    if q >= 2.0:
+        return 0.0, 0.0, 0.0
+    t = 1.0 - 0.5 * q
+    c = _WENDLAND_NORM / (h * h)
+    t3 = t * t * t
+    return c * t3 * t * (2.0 * q + 1.0), 5.0 * c * t3 / (h * h), t
+
+
+@nb.njit(cache=True, fastmath=True)
+def kernel_from_pair(kind, s, h):
+    """(W, F) from the number s of ``kernel_pair`` (s = 0: outside, F = 0)."""
+    if kind == GAUSSIAN:
+        c = _GAUSS_NORM / (h * h)
+        return c * (s - _E9), 2.0 * c * s / (h * h)
+    c = _WENDLAND_NORM / (h * h)
+    t3 = s * s * s
+    return c * t3 * s * (2.0 * (2.0 - 2.0 * s) + 1.0), 5.0 * c * t3 / (h * h)
+
+
 class Kernel:
     """A kernel choice: compiled value, derivative, both at once (``w_dw``, for the hot
     loop) and the support radius in units of h."""

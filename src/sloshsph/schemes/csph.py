@@ -17,7 +17,7 @@ import numba as nb
 import numpy as np
 
 from ..physics.ghosts import count_ghosts, fill_ghosts, ghost_density_gradients, ghost_images
-from ..physics.kernels import Kernel, kernel_w, kernel_w_dw
+from ..physics.kernels import Kernel, kernel_from_pair, kernel_pair, kernel_w
 from ..physics.mls import condition_number, sym3_inverse
 from ..physics.neighbours import Grid, build_cells, cell_of, verlet_list
 
@@ -31,7 +31,7 @@ def pressure_from_density(rho, rho0, c0):
 @nb.njit(parallel=True, cache=True, fastmath=True)
 def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
                  nstart, nidx, shep, binv, set_a, kappa, rho_m8, delta, rho, grad_rho,
-                 pair_w, pair_f):
+                 pair_s):
     """Pass 1 for each fluid particle i (sums over fluid and ghosts, self included).
 
     M4: c_i = sum_k W_ik dV_k. M5: scaled moment matrix A_i and its inverse, kappa_i;
@@ -55,9 +55,10 @@ def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
     L_i is near singular (condition number above kappa_filter: a splash particle with a
     handful of neighbours) the gradient is set to zero, the plain Molteni-Colagrossi term.
 
-    The kernel of every listed pair is evaluated here once, into ``pair_w`` (W_ij) and
-    ``pair_f`` (F_ij = -W'(r)/r, so grad_i W_ij = F_ij (x_j - x_i)), both zero outside the
-    support and F zero for r = 0: pass 2 reads them instead of evaluating the kernel again.
+    The kernel of every listed pair is evaluated here once (``kernel_pair``) and kept as
+    one number per pair in ``pair_s`` (0 outside the support and for r = 0), from which
+    pass 2 rebuilds W_ij and F_ij = -W'(r)/r cheaply: one float per pair keeps the memory
+    per particle low.
     """
     r2max = support * support
     inv_h = 1.0 / h
@@ -85,17 +86,12 @@ def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
             dxj = x[j] - xi
             dyj = y[j] - yi
             r2 = dxj * dxj + dyj * dyj
-            if r2 >= r2max:
-                pair_w[kk] = 0.0
-                pair_f[kk] = 0.0
+            wij, fij, sij = kernel_pair(kind, r2, h)
+            pair_s[kk] = sij if r2 > 0.0 else 0.0
+            if wij == 0.0:
                 continue
-            r = math.sqrt(r2)
-            wij, dwij = kernel_w_dw(kind, r, h)
-            fij = -dwij / r if r > 0.0 else 0.0
-            pair_w[kk] = wij
-            pair_f[kk] = fij
             if delta:
-                if r > 0.0:
+                if r2 > 0.0:
                     f = fij * dv[j]  # grad_i W_ij dV_j = f (x_j - x_i)
                     gxv = f * dxj
                     gyv = f * dyj
@@ -150,7 +146,7 @@ def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
 @nb.njit(parallel=True, cache=True, fastmath=True)
 def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
                h, support, kind, visc_coef, rho0, fx, fy, nstart, nidx,
-               dl, du, dvel, delta_coef, rho, grad_rho, mls_momentum, pair_w, pair_f):
+               dl, du, dvel, delta_coef, rho, grad_rho, mls_momentum, pair_s):
     """Pass 2: evolution equations of each fluid particle.
 
     Set A (M7): D ln J/Dt = sum (u_j - u_i).G_j, Du/Dt = -(1/rho_i) sum (p_j - p_i) G_j with
@@ -171,7 +167,7 @@ def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
     gradient of M7 is not antisymmetric in i, j, so it neither conserves momentum nor
     energy, and next to the free surface it feeds a growing mode (README, "Still water").
 
-    Kernel values come from pass 1 (``pair_w``, ``pair_f`` in neighbour-list order).
+    Kernel values come from pass 1 (``pair_s`` in neighbour-list order).
     """
     inv_h = 1.0 / h
     eps2 = 0.01 * h * h
@@ -204,14 +200,14 @@ def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
             j = nidx[kk]
             if j == i:
                 continue
-            f = pair_f[kk]
-            if f == 0.0:  # outside the support, or coincident
+            sij = pair_s[kk]
+            if sij == 0.0:  # outside the support, or coincident
                 continue
+            wij, f = kernel_from_pair(kind, sij, h)
             dxj = x[j] - xi
             dyj = y[j] - yi
             r2 = dxj * dxj + dyj * dyj
             vj = dv[j]
-            wij = pair_w[kk]
             # grad_i W_ij = dW/dr (x_i - x_j)/r = f (x_j - x_i)
             gx = f * dxj
             gy = f * dyj
@@ -359,8 +355,7 @@ class CSPH:
         self.kappa = np.empty(nf)
         self.rho_m8 = np.empty(nf)
         self.grad_rho = np.zeros((nf, 2))
-        self.pair_w = np.empty(0)
-        self.pair_f = np.empty(0)
+        self.pair_s = np.empty(0)
         self.last: Neighbourhood | None = None
         self._reuse = False
         self._structure = None  # (ng, cell_start, order, nstart, nidx, x_built, y_built)
@@ -440,14 +435,13 @@ class CSPH:
     def moments(self, nbh: Neighbourhood) -> None:
         """Pass 1 (M4, M5, M8) on a neighbourhood; also fills the pair kernel values."""
         npairs = nbh.nidx.size
-        if self.pair_w.size < npairs:
-            self.pair_w = np.empty(int(1.2 * npairs))
-            self.pair_f = np.empty(int(1.2 * npairs))
+        if self.pair_s.size < npairs:
+            self.pair_s = np.empty(int(1.05 * npairs))
         moments_pass(nbh.n_fluid, nbh.x, nbh.y, nbh.dv, nbh.msum, self.h, self.support,
                      self.kernel.kind, self.kappa_max, self.kappa_filter, nbh.nstart, nbh.nidx,
                      self.shep, self.binv, self.set_a, self.kappa, self.rho_m8,
                      self.delta > 0.0, self.arho[:nbh.n_total], self.grad_rho,
-                     self.pair_w, self.pair_f)
+                     self.pair_s)
 
     def rates(self, x, y, u, v, logj, body_force):
         """Full right-hand side; returns (du/dt, dv/dt, d lnJ/dt) for the fluid."""
@@ -470,7 +464,7 @@ class CSPH:
                    self.binv, self.set_a, self.h, self.support, self.kernel.kind,
                    self.visc_coef, self.rho0, fx, fy, nbh.nstart, nbh.nidx, dl, du, dvel,
                    self.delta_coef, self.arho[:nt], agrad, self.mls_momentum,
-                   self.pair_w, self.pair_f)
+                   self.pair_s)
         return du, dvel, dl
 
     def filtered_logj(self, x, y, u, v, logj, body_force):
