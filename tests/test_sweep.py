@@ -222,6 +222,64 @@ def test_changed_settings_rerun_a_completed_member(tmp_path):
     assert _previous_state(folder, cfg) == "interrupted"
 
 
+def test_killed_member_resumes_from_its_checkpoint_and_only_runs_one(tmp_path, dask_client,
+                                                                      monkeypatch, capsys):
+    """A sweep killed while a member ran: the rerun resumes that member from its checkpoint
+    (not from t = 0); --only runs one member alone and the table still lists all."""
+    import signal
+    import subprocess
+    import sys
+    import textwrap
+
+    monkeypatch.chdir(tmp_path)
+    settings = {**TINY, "run.threads": 1, "checkpoint.interval": 0.2, "checkpoint.wall_interval": 0}
+    lines = "\n".join(f'"{k}" = {v}' for k, v in settings.items())
+    sweep_file = _write(tmp_path / "k.toml",
+                        f'base = "C47"\n[set]\n{lines}\n[vary]\n"motion.frequency_ratio" = [4.0, 5.0]\n')
+    out = tmp_path / "sweeps" / "k"
+    killed = out / "frequency_ratio-5.0"
+    # the member as a killed sweep leaves it: its process SIGKILLed at t = 0.3 s, after
+    # the checkpoint at 0.2 s (one period of omega = 5 omega1 lasts 0.52 s)
+    code = textwrap.dedent(f"""
+        import os, signal
+        from sloshsph import simulation
+        from sloshsph.sweep import load_sweep
+        step = simulation.Simulation.step
+        def killing_step(self, t_limit):
+            if self.t >= 0.3:
+                os.kill(os.getpid(), signal.SIGKILL)
+            step(self, t_limit)
+        simulation.Simulation.step = killing_step
+        member = load_sweep({str(sweep_file)!r}).members[1]
+        simulation.run(member.config, {str(killed)!r}, quiet=True)
+        """)
+    assert subprocess.run([sys.executable, "-c", code], timeout=300).returncode == -signal.SIGKILL
+    assert json.loads((killed / "summary.json").read_text())["status"] == "running"
+
+    # --only: the other member alone; the killed one is listed, untouched
+    result = run_sweep(load_sweep(sweep_file), client=dask_client, quiet=True,
+                       only=["frequency_ratio-4.0"])
+    assert result.ran == ["frequency_ratio-4.0"] and result.failed == []
+    rows = {r["member"]: r for r in read_summary_csv(out / "summary.csv")}
+    assert rows["frequency_ratio-4.0"]["status"] == "completed"
+    assert rows["frequency_ratio-5.0"]["status"] == "running"
+    assert "--only" in rows["frequency_ratio-5.0"]["error"]
+
+    # the rerun: the completed member skipped, the killed one resumed at its checkpoint
+    result = run_sweep(load_sweep(sweep_file), client=dask_client, quiet=True)
+    assert result.skipped == ["frequency_ratio-4.0"] and result.resumed == ["frequency_ratio-5.0"]
+    summary = json.loads((killed / "summary.json").read_text())
+    assert summary["status"] == "completed"
+    assert summary["resumed"][0]["from_t"] == pytest.approx(0.2)
+    assert [r["status"] for r in read_summary_csv(out / "summary.csv")] == ["completed"] * 2
+
+    # an unknown member name: one message listing the members, exit 2, nothing run
+    capsys.readouterr()
+    assert main(["sweep", str(sweep_file), "--only", "frequency_ratio-9.0", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "--only" in err and "frequency_ratio-4.0" in err and "Traceback" not in err
+
+
 # ------------------------------------------------------ metrics and regimes (synthetic)
 
 PERIOD = 2.0

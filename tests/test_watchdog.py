@@ -22,3 +22,133 @@ def test_collapsing_time_step_is_reported():
     with pytest.raises(SimulationError, match="time step collapsed"):
         for _ in range(5):
             sim.step(1.0)
+
+
+# ------------------------------------------------------------ the [watchdog] limits
+
+
+def _sim(**watchdog):
+    return Simulation(load_config("still", overrides={
+        **OV, **{f"watchdog.{k}": v for k, v in watchdog.items()}}))
+
+
+def _fails(sim, cause):
+    with pytest.raises(SimulationError) as err:
+        for _ in range(3):
+            sim.step(1.0)
+    e = err.value
+    assert e.cause == cause, str(e)
+    # the message names the time and the particle and where it is
+    assert f"t = {e.t:.6g} s" in str(e) and f"particle {e.particle} " in str(e)
+    assert "x = " in str(e) and "y = " in str(e)
+    assert e.position == (pytest.approx(sim.state.x[e.particle]),
+                          pytest.approx(sim.state.y[e.particle]))
+    return e
+
+
+def test_density_outside_the_band_is_reported():
+    # the hydrostatic start has rho/rho0 = 1 + g H/c0^2 = 1.0025 at the floor (H = 0.06 m,
+    # c0 = 15.3 m/s): a band of +-1e-4 must stop it in the first step, at a floor particle
+    sim = _sim(density_band=[0.9999, 1.0001])
+    e = _fails(sim, "density")
+    assert "watchdog.density_band" in str(e)
+    assert e.position[1] < 0.06 / 6  # the bottom row, where the density is largest
+
+
+def test_speed_limit_is_reported():
+    sim = _sim(max_speed_over_c0=0.2)
+    c0 = sim.derived.c0
+    sim.state.u[3] = 0.3 * c0  # one particle at 0.3 c0: above the limit after its step
+    e = _fails(sim, "speed")
+    assert e.particle == 3 and "max_speed_over_c0" in str(e)
+
+
+def test_default_speed_limit_leaves_fast_runs_alone():
+    sim = _sim()
+    sim.state.u[3] = 0.3 * sim.derived.c0  # 0.3 c0: warned about (> 0.1), not stopped (< 0.5)
+    for _ in range(3):
+        sim.step(1.0)
+
+
+def test_wall_crossings_above_the_fraction_are_reported():
+    sim = _sim(reflected_fraction=1e-6)  # any crossing counts
+    sim.state.x[0] = 1e-9  # the corner particle, moving into the left wall
+    sim.state.u[0] = -1.0
+    e = _fails(sim, "reflected")
+    assert e.particle == 0 and "crossed a wall" in str(e)
+
+
+def test_particle_outside_after_the_safety_net_is_reported(monkeypatch):
+    # the mirror puts every particle back unless it crossed by more than the tank: replace it
+    # by one that does nothing, so that the particle stays outside
+    import sloshsph.simulation as simulation
+
+    monkeypatch.setattr(simulation, "reflect_into_tank", lambda x, y, u, v, length, height: 0)
+    sim = _sim()
+    sim.state.x[0] = 1e-9
+    sim.state.u[0] = -1.0
+    e = _fails(sim, "outside")
+    assert e.particle == 0 and e.position[0] < 0 and "outside the tank" in str(e)
+    # within a tolerance it is left alone
+    sim = _sim(outside_distance=0.01)
+    sim.state.x[0] = 1e-9
+    sim.state.u[0] = -1.0
+    for _ in range(3):
+        sim.step(1.0)
+
+
+def test_collapsing_step_names_the_particle():
+    sim = _sim()
+    sim.state.u[3] = 1e5
+    e = _fails(sim, "time_step")
+    assert "dt_min_ratio" in str(e) and "max|a|" in str(e)
+
+
+def test_failure_details_survive_pickling():
+    import pickle
+
+    err = SimulationError("m", cause="density", t=1.5, step=3, particle=7, position=(0.1, 0.2))
+    back = pickle.loads(pickle.dumps(err))
+    assert str(back) == "m" and back.details() == err.details()
+
+
+def test_watchdog_keys_are_validated():
+    from sloshsph.config import ConfigError
+
+    for key, value in [("watchdog.density_band", [1.2, 0.8]), ("watchdog.density_band", [0.0, 1.2]),
+                       ("watchdog.density_band", [0.9]), ("watchdog.max_speed_over_c0", 0.0),
+                       ("watchdog.outside_distance", -1.0), ("watchdog.reflected_fraction", 0.0),
+                       ("watchdog.dt_min_ratio", 1.0), ("watchdog.dt_min_ratio", "small")]:
+        with pytest.raises(ConfigError) as err:
+            load_config("still", {key: value})
+        assert err.value.key.startswith(key), (key, value, str(err.value))
+
+
+def test_failed_run_saves_its_state_and_says_why(tmp_path, capsys):
+    """Through the command line: exit 1, a message naming cause, time and particle,
+    failed_state.npz with the state before the failing step, summary.json failed."""
+    import json
+
+    from sloshsph.cli import main
+
+    out = tmp_path / "run"
+    argv = ["run", "still", "--out", str(out), "--quiet", "--set", "run.duration=0.05"]
+    for key, value in {**OV, "probes.x": "[0.1]", "watchdog.density_band": "[0.9999, 1.0001]"}.items():
+        argv += ["--set", f"{key}={value}"]
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "density" in err and "t = " in err and "particle " in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and "density" in summary["error"]
+    failure = summary["failure"]
+    assert failure["cause"] == "density" and failure["particle"] >= 0
+    with np.load(out / "failed_state.npz") as z:
+        meta = json.loads(str(z["meta"][()]))
+        assert meta["failure_cause"] == "density"
+        # the state before the failing step (the first): the initial hydrostatic lattice,
+        # whose bottom row sits at dx/2 = 0.005 m
+        assert meta["t_before"] == 0.0 and meta["steps_before"] == 0
+        assert z["y"].min() == pytest.approx(0.005)
+        assert z["x"].shape == z["failed_x"].shape == z["rho"].shape
+    assert not (out / "checkpoint.npz").exists() or summary.get("checkpoint")

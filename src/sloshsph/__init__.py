@@ -5,6 +5,7 @@ Python API (docs in README):
     run = sloshsph.run(cfg, out="runs/C47")
     run.probes                      # xarray.Dataset of probes.nc
     sloshsph.open_run("runs/C47")
+    sloshsph.resume("runs/C47")     # continue an interrupted or killed run
 """
 
 import os as _os
@@ -18,7 +19,7 @@ __version__ = "0.1.0"
 
 from .config import Config, ConfigError, load_config  # noqa: E402
 from .runfolder import RunHandle, open_run  # noqa: E402
-from .simulation import SimulationError, run  # noqa: E402
+from .simulation import SimulationError, resume, run  # noqa: E402
 
 __all__ = ["Config", "ConfigError", "RunHandle", "SimulationError", "__version__", "load_config",
-           "open_run", "run"]
+           "open_run", "resume", "run"]

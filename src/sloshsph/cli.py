@@ -1,9 +1,11 @@
 """The ``sloshsph`` command: run a case, list the built-in cases, show a resolved configuration.
 
 Bad input never ends in a traceback: configuration errors print one line naming the key
-and exit with status 2 (argparse's status for usage errors), a run that goes unstable
-exits with 1, an interrupted one with 130. The solver is imported only inside ``run``, so
-``cases`` and ``show`` answer at once, without compiling anything.
+and exit with status 2 (argparse's status for usage errors), and so do an output location
+that cannot hold a run folder and a ``--resume`` of a folder that cannot be resumed; a run
+that goes unstable or cannot write its files (a full disk) exits with 1, an interrupted
+one with 130. The solver is imported only inside ``run``, so ``cases`` and ``show`` answer
+at once, without compiling anything.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from pathlib import Path
 
 from sloshsph import __version__
 from sloshsph.config import BUILTIN_CASES, ConfigError, config_to_toml, load_config, parse_set_options
+from sloshsph.errors import OutputError, RunFolderError
 
 PROG = "sloshsph"
 
@@ -24,7 +27,7 @@ def _error(message: str) -> None:
 
 
 def _load(args: argparse.Namespace):
-    return load_config(args.case, parse_set_options(args.set))
+    return load_config(args.case or "C47", parse_set_options(args.set))
 
 
 def _is_nonempty(path: Path) -> bool:
@@ -32,12 +35,17 @@ def _is_nonempty(path: Path) -> bool:
 
 
 def _refuse_existing(out: Path) -> int:
-    _error(f"output folder {out} exists and is not empty; pass --overwrite to replace it, "
-           "or --out DIR to write elsewhere")
+    if out.is_file():
+        _error(f"output path {out} is a file, not a folder; choose another --out")
+    else:
+        _error(f"output folder {out} exists and is not empty; pass --overwrite to replace it, "
+               "or --out DIR to write elsewhere")
     return 2
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    if args.resume is not None:
+        return _resume(args)
     cfg = _load(args)
     out = Path(args.out) if args.out else Path("runs") / cfg.name
     # Refuse before importing (and compiling) the solver; it checks again itself.
@@ -53,10 +61,42 @@ def cmd_run(args: argparse.Namespace) -> int:
         _error(f"run failed: {e} (run folder: {out})")
         return 1
     except KeyboardInterrupt:
-        print(f"{PROG}: interrupted; partial results in {out}", file=sys.stderr)
+        print(f"{PROG}: interrupted; partial results in {out}; continue with "
+              f"`{PROG} run --resume {out}`", file=sys.stderr)
         return 130
+    except OSError as e:  # RunFolderError (2): nothing ran; OutputError (1): a write failed
+        _error(str(e) if isinstance(e, (RunFolderError, OutputError)) else f"run failed: {e}")
+        return getattr(e, "exit_status", 1)
     folder = getattr(handle, "path", None) or out
     print(f"{PROG}: results in {folder}")
+    return 0
+
+
+def _resume(args: argparse.Namespace) -> int:
+    """``run --resume RUN``: continue RUN from its checkpoint (ResumeError: exit 2)."""
+    given = [name for name, value in (("CASE", args.case), ("--out", args.out),
+                                      ("--overwrite", args.overwrite)) if value]
+    if given:
+        _error(f"--resume RUN continues the run in RUN with its own configuration; "
+               f"{', '.join(given)} cannot be given with it")
+        return 2
+    overrides = parse_set_options(args.set)
+    from sloshsph.simulation import SimulationError, resume
+
+    folder = Path(args.resume)
+    try:
+        handle = resume(folder, overrides=overrides, quiet=args.quiet)
+    except SimulationError as e:
+        _error(f"run failed: {e} (run folder: {folder})")
+        return 1
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted; partial results in {folder}; continue with "
+              f"`{PROG} run --resume {folder}`", file=sys.stderr)
+        return 130
+    except OSError as e:
+        _error(str(e) if isinstance(e, (RunFolderError, OutputError)) else f"run failed: {e}")
+        return getattr(e, "exit_status", 1)
+    print(f"{PROG}: results in {getattr(handle, 'path', None) or folder}")
     return 0
 
 
@@ -90,22 +130,28 @@ def cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_sweep(sweep, args: argparse.Namespace):
+def _run_sweep(sweep, args: argparse.Namespace, only=None):
     """Run a validated sweep; returns (exit status, SweepResult or None)."""
     from sloshsph.sweep import SweepSchedulerError, run_sweep
 
     try:
-        result = run_sweep(sweep, scheduler=args.scheduler, quiet=args.quiet)
+        result = run_sweep(sweep, scheduler=args.scheduler, quiet=args.quiet, only=only)
     except SweepSchedulerError as e:
         _error(str(e))
         return 1, None
     except KeyboardInterrupt:
         print(f"{PROG}: sweep interrupted; run the same command again to resume "
-              f"(completed members are skipped)", file=sys.stderr)
+              f"(completed members are skipped, interrupted ones resume from their "
+              f"checkpoints)", file=sys.stderr)
         return 130, None
     total, failed = len(result.rows), result.failed
-    print(f"{PROG}: {total - len(failed)} of {total} members completed "
-          f"({len(result.skipped)} already done); table in {result.summary_csv}")
+    if only:
+        print(f"{PROG}: ran {', '.join(result.ran) or 'nothing'} of {', '.join(only)} "
+              f"({len(result.skipped)} already done); table in {result.summary_csv}")
+    else:
+        print(f"{PROG}: {total - len(failed)} of {total} members completed "
+              f"({len(result.skipped)} already done, {len(result.resumed)} resumed); "
+              f"table in {result.summary_csv}")
     if failed:
         _error(f"{len(failed)} member(s) failed: {', '.join(failed)} "
                f"(errors in {result.summary_csv})")
@@ -117,7 +163,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from sloshsph.sweep import load_sweep
 
     sweep = load_sweep(args.sweep_file, out=args.out)  # ConfigError: exit 2, nothing run
-    return _run_sweep(sweep, args)[0]
+    only = [name.strip() for item in args.only for name in item.split(",") if name.strip()]
+    return _run_sweep(sweep, args, only=only or None)[0]
 
 
 def cmd_rao(args: argparse.Namespace) -> int:
@@ -157,8 +204,11 @@ def build_parser() -> argparse.ArgumentParser:
     case_help = f"built-in case ({', '.join(BUILTIN_CASES)}) or path to a TOML file (default: C47)"
     set_help = "override a configuration key, e.g. --set motion.amplitude=0.01 (repeatable; VALUE is TOML)"
 
-    run_p = commands.add_parser("run", help="run a case into a run folder")
-    run_p.add_argument("case", nargs="?", default="C47", metavar="CASE", help=case_help)
+    run_p = commands.add_parser("run", help="run a case into a run folder, or resume one")
+    run_p.add_argument("case", nargs="?", default=None, metavar="CASE", help=case_help)
+    run_p.add_argument("--resume", metavar="RUN",
+                       help="continue the interrupted or killed run in folder RUN from its "
+                            "checkpoint (--set may change run.threads, checkpoint.*, watchdog.*)")
     run_p.add_argument("--out", metavar="DIR", help="run folder (default: runs/<case name>)")
     run_p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
     run_p.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
@@ -185,6 +235,9 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_p.add_argument("--scheduler", metavar="ADDRESS", help=scheduler_help)
     sweep_p.add_argument("--out", metavar="DIR", help="sweep folder (default: the file's out, else sweeps/<file stem>)")
     sweep_p.add_argument("--quiet", action="store_true", help="no progress display")
+    sweep_p.add_argument("--only", action="append", default=[], metavar="NAME",
+                         help="run only this member (its folder name; repeatable or "
+                              "comma-separated); the table still lists every member")
     sweep_p.set_defaults(func=cmd_sweep)
 
     rao_p = commands.add_parser("rao", help="sweep omega/omega1 on the C47 tank; plot rao.png and occurrence.png")

@@ -226,9 +226,9 @@ class NumericsConfig(_Section):
         "symmetric", description='set A momentum: "mls" corrected gradient (M7) or "symmetric" set B sum (M6) for every particle'
     )
     delta: float = Field(0.1, ge=0, le=1, description='1, delta-SPH coefficient of the "delta" filter (M10)')
-    filter_interval: int = Field(1, ge=1, description="steps; re-initialise density every this many steps (1: the paper's 'at each time step')")
+    filter_interval: int = Field(1, ge=1, description="steps; with filter = \"mls\": re-initialise density every this many steps (1: the paper's 'at each time step')")
     filter_condition_max: float = Field(
-        20.0, ge=1, description="1, the density filter uses MLS (M8) up to this condition number, Shepard beyond (the surface layer has about 6)"
+        20.0, ge=1, description="1, the density filter (mls) and the delta gradient use MLS up to this condition number, Shepard/no correction beyond (the surface layer has about 6)"
     )
 
 

@@ -9,7 +9,7 @@ shortened to land on the next output time, so every file has a regular time axis
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numba
 import numpy as np
@@ -22,7 +22,32 @@ from .schemes.csph import CSPH
 
 
 class SimulationError(RuntimeError):
-    """A run that went unstable; the message says what, when and where."""
+    """A run that went unstable; the message says what, when and where.
+
+    The watchdog (``Simulation._check``) also sets ``cause`` (a short name: non_finite,
+    outside, reflected, density, speed, time_step), ``t``, ``step``, ``particle`` (index)
+    and ``position`` (x, y), which the runner saves to summary.json.
+    """
+
+    def __init__(self, message: str, *, cause: str | None = None, t: float | None = None,
+                 step: int | None = None, particle: int | None = None,
+                 position: tuple[float, float] | None = None):
+        super().__init__(message)
+        self.cause, self.t, self.step = cause, t, step
+        self.particle, self.position = particle, position
+
+    def __reduce__(self):  # keep the details across processes (sweeps on a cluster)
+        return (_rebuild_simulation_error, (str(self), self.details()))
+
+    def details(self) -> dict:
+        return dict(cause=self.cause, t=self.t, step=self.step, particle=self.particle,
+                    x=None if self.position is None else self.position[0],
+                    y=None if self.position is None else self.position[1])
+
+
+def _rebuild_simulation_error(message: str, details: dict) -> SimulationError:
+    x, y = details.pop("x"), details.pop("y")
+    return SimulationError(message, position=None if x is None else (x, y), **details)
 
 
 @dataclass
@@ -93,6 +118,11 @@ class Simulation:
         self.diag = Diagnostics()
         self.total_mass0 = float(self.state.mass.sum())
         self._fresh_neighbourhood = False
+        # the state at the start of the current step (references: a step makes new arrays),
+        # i.e. the last one the watchdog passed; saved to failed_state.npz on a failure
+        self.previous = (self.t, self.steps, self.state.arrays())
+        self._moved = 0
+        self._crossed = None
 
     # -- rates -------------------------------------------------------------------------
     def _rates(self, t, st):
@@ -105,6 +135,7 @@ class Simulation:
         s = self.state
         d = self.derived
         st = s.arrays()
+        self.previous = (self.t, self.steps, st)
         self.scheme.begin_step()  # neighbour structure built once, reused by the step
         k1 = self._rates(self.t, st)
         umax = float(np.sqrt(np.max(s.u * s.u + s.v * s.v)))
@@ -114,17 +145,24 @@ class Simulation:
         dt = dynamic_time_step(h=d.h, c0=d.c0, umax=umax, amax=amax, nu=d.nu,
                                courant=self.cfg.numerics.courant)
         dt_acoustic = self.cfg.numerics.courant * d.h / d.c0
-        if dt < 1e-3 * dt_acoustic:
+        ratio = self.cfg.watchdog.dt_min_ratio
+        if dt < ratio * dt_acoustic:
+            i = int(np.argmax(k1[2] * k1[2] + k1[3] * k1[3]))
             raise SimulationError(
-                f"time step collapsed to {dt:.3g} s (acoustic step {dt_acoustic:.3g} s) at "
-                f"t = {self.t:.6g} s (step {self.steps}): max|a| = {amax:.3g} m/s^2, "
-                f"max|u| = {umax:.3g} m/s")
+                f"time step collapsed to {dt:.3g} s (below watchdog.dt_min_ratio = {ratio:g} of "
+                f"the acoustic step {dt_acoustic:.3g} s) at t = {self.t:.6g} s (step "
+                f"{self.steps}): max|a| = {amax:.3g} m/s^2 at particle {i} near "
+                f"x = {s.x[i]:.4g}, y = {s.y[i]:.4g} m; max|u| = {umax:.3g} m/s",
+                cause="time_step", t=self.t, step=self.steps, particle=i,
+                position=(float(s.x[i]), float(s.y[i])))
         # land exactly on the next output time with equal steps, never a sliver
         n_left = math.ceil((t_limit - self.t) / dt - 1e-3)
         dt = (t_limit - self.t) / max(n_left, 1)
         x, y, u, v, lj = self.integrate(self._rates, self.t, st, dt, k1)
-        self.diag.reflected += reflect_into_tank(x, y, u, v, self.cfg.tank.length,
-                                                 self.cfg.tank.height)
+        length, height = self.cfg.tank.length, self.cfg.tank.height
+        self._crossed = (x < 0.0) | (x > length) | (y < 0.0) | (y > height)
+        self._moved = reflect_into_tank(x, y, u, v, length, height)
+        self.diag.reflected += self._moved
         s.x, s.y, s.u, s.v, s.logj = x, y, u, v, lj
         if 2.0 * self.scheme.displacement_since_build(x, y) > self.scheme.skin:
             # not expected below max|u|/c0 ~ 0.3; rebuild for the filter and probes
@@ -150,15 +188,69 @@ class Simulation:
             i = int(np.flatnonzero(bad)[0])
             raise SimulationError(
                 f"non-finite state at t = {self.t:.6g} s (step {self.steps}), "
-                f"{int(bad.sum())} particles, first {i} near x = {s.x[i]:.4g}, y = {s.y[i]:.4g}")
+                f"{int(bad.sum())} particles, first {i} near x = {s.x[i]:.4g}, y = {s.y[i]:.4g}",
+                cause="non_finite", t=self.t, step=self.steps, particle=i,
+                position=(float(s.x[i]), float(s.y[i])))
+
+    def _fail(self, cause: str, i: int, text: str) -> None:
+        s = self.state
+        raise SimulationError(
+            f"{text} at t = {self.t:.6g} s (step {self.steps}): particle {i} at "
+            f"x = {s.x[i]:.4g}, y = {s.y[i]:.4g} m", cause=cause, t=self.t, step=self.steps,
+            particle=i, position=(float(s.x[i]), float(s.y[i])))
+
+    def _watch(self, rho: np.ndarray) -> None:
+        """The watchdog's limits (``[watchdog]``) on the state after a step."""
+        s = self.state
+        w = self.cfg.watchdog
+        length, height = self.cfg.tank.length, self.cfg.tank.height
+        n = s.n
+        if self._crossed is not None and self._crossed.any():
+            # beyond the safety net: still outside after the mirror (crossed by more than
+            # the tank), by more than watchdog.outside_distance
+            idx = np.flatnonzero(self._crossed)
+            xs, ys = s.x[idx], s.y[idx]
+            dist = np.hypot(np.maximum(np.maximum(-xs, xs - length), 0.0),
+                            np.maximum(np.maximum(-ys, ys - height), 0.0))
+            far = dist > w.outside_distance
+            if far.any():
+                j = int(np.argmax(dist))
+                self._fail("outside", int(idx[j]),
+                           f"{int(far.sum())} particle(s) outside the tank after the wall safety "
+                           f"net, up to {dist[j]:.3g} m (watchdog.outside_distance = "
+                           f"{w.outside_distance:g} m)")
+            if self._moved > w.reflected_fraction * n:
+                self._fail("reflected", int(idx[0]),
+                           f"{self._moved} of {n} particles crossed a wall in one step, more than "
+                           f"watchdog.reflected_fraction = {w.reflected_fraction:g} of them; first")
+        rho0 = self.cfg.fluid.density
+        lo, hi = w.density_band
+        ratio = rho / rho0
+        bad = (ratio < lo) | (ratio > hi)
+        if bad.any():
+            i = int(np.argmax(np.where(bad, np.abs(ratio - 1.0), -1.0)))
+            self._fail("density", i,
+                       f"density {rho[i]:.6g} kg/m^3 = {ratio[i]:.4g} rho0 outside the watchdog "
+                       f"band watchdog.density_band = [{lo:g}, {hi:g}] rho0 ({int(bad.sum())} "
+                       f"particle(s))")
+        speed2 = s.u * s.u + s.v * s.v
+        i = int(np.argmax(speed2))
+        c0 = self.derived.c0
+        if math.sqrt(speed2[i]) > w.max_speed_over_c0 * c0:
+            self._fail("speed", i,
+                       f"max|u|/c0 = {math.sqrt(speed2[i]) / c0:.3g} above watchdog."
+                       f"max_speed_over_c0 = {w.max_speed_over_c0:g} (|u| = "
+                       f"{math.sqrt(speed2[i]):.3g} m/s, c0 = {c0:.3g} m/s)")
 
     def _check(self, umax: float) -> None:
-        """Watchdog after a step: non-finite values stop the run (so does a collapsing
-        step, in ``step``); running extremes go to the diagnostics."""
+        """Watchdog after a step: non-finite values and the ``[watchdog]`` limits stop the
+        run (so does a collapsing step, in ``step``); running extremes go to the
+        diagnostics."""
         s = self.state
         d = self.diag
         self._report_non_finite()
         rho = s.density
+        self._watch(rho)
         d.rho_min = min(d.rho_min, float(rho.min()))
         d.rho_max = max(d.rho_max, float(rho.max()))
         d.max_u_over_c0 = max(d.max_u_over_c0, umax / self.derived.c0)
@@ -180,6 +272,32 @@ class Simulation:
     def pressure(self) -> np.ndarray:
         c0 = self.derived.c0
         return c0 * c0 * (self.state.density - self.cfg.fluid.density)
+
+    # -- checkpoints ---------------------------------------------------------------------
+    def snapshot(self) -> dict:
+        """What an exact continuation needs besides the configuration and the outputs'
+        counters: the particle arrays, t, steps, dt and the diagnostics."""
+        s = self.state
+        return dict(arrays=dict(x=s.x, y=s.y, u=s.u, v=s.v, logj=s.logj, mass=s.mass, dv0=s.dv0),
+                    t=self.t, steps=self.steps, dt=self.dt, diag=asdict(self.diag))
+
+    def restore(self, snap: dict) -> None:
+        """Continue from ``snapshot()``'s values. The scheme rebuilds its neighbour structure
+        at the start of every step (``begin_step``), so nothing else carries over."""
+        a = snap["arrays"]
+        s = self.state
+        if a["x"].shape != s.x.shape:
+            raise ValueError(f"checkpoint has {a['x'].size} particles, this configuration "
+                             f"{s.n}")
+        # mass and dv0 are shared with the scheme: copy into them, never rebind
+        np.copyto(s.mass, a["mass"])
+        np.copyto(s.dv0, a["dv0"])
+        s.x, s.y, s.u, s.v, s.logj = (np.array(a[k], dtype=np.float64)
+                                      for k in ("x", "y", "u", "v", "logj"))
+        self.t, self.steps, self.dt = float(snap["t"]), int(snap["steps"]), float(snap["dt"])
+        self.diag = Diagnostics(**snap["diag"])
+        self.previous = (self.t, self.steps, s.arrays())
+        self._fresh_neighbourhood = False
 
     # -- loop --------------------------------------------------------------------------
     def advance(self, t_end: float, outputs=(), callbacks=(), eps: float | None = None) -> None:
@@ -205,3 +323,12 @@ def run(cfg, out=None, overwrite: bool = False, quiet: bool = False):
     from .runner import execute  # the run-folder plumbing lives beside the driver
 
     return execute(cfg, out=out, overwrite=overwrite, quiet=quiet)
+
+
+def resume(path, overrides=None, quiet: bool = False):
+    """Continue the run in folder ``path`` from its checkpoint to its end; returns a
+    RunHandle. ``overrides`` may change only what does not alter the computed result
+    (``run.threads``, ``[checkpoint]``, ``[watchdog]``); see README, Reliability."""
+    from .runner import resume_run
+
+    return resume_run(path, overrides=overrides, quiet=quiet)

@@ -25,8 +25,11 @@ Design choices, and why:
   with three members on 16 cores, three workers of five threads each.
 * **Reruns skip finished work.** A member whose folder's summary.json says ``completed``
   and whose saved configuration equals the member's (``run.threads`` aside) is not run
-  again; anything else (new, failed, interrupted, killed, or a changed ``[set]``) is run
-  into its folder again. So an interrupted sweep resumes by running the same command.
+  again; an interrupted or killed member (``interrupted`` or still ``running`` in its
+  summary, with a checkpoint and the same configuration) resumes from its checkpoint
+  (:func:`sloshsph.simulation.resume`); anything else (new, failed, or a changed
+  ``[set]``) is run into its folder again. So an interrupted sweep resumes by running the
+  same command. ``only`` (``--only NAME``) runs just the named members, by the same rules.
 * **A failing member fails alone.** Its exception is caught inside its task and recorded
   (``status = failed`` and the error text in the summary table); the other members finish
   and :func:`run_sweep` returns normally.
@@ -282,10 +285,14 @@ class SweepResult:
     rows: list[dict[str, Any]]
     ran: list[str] = field(default_factory=list)
     skipped: list[str] = field(default_factory=list)
+    resumed: list[str] = field(default_factory=list)
+    only: list[str] | None = None
 
     @property
     def failed(self) -> list[str]:
-        return [r["member"] for r in self.rows if r["status"] != "completed"]
+        """Members not completed (with ``only``: among those selected)."""
+        return [r["member"] for r in self.rows if r["status"] != "completed"
+                and (self.only is None or r["member"] in self.only)]
 
     @property
     def summary_csv(self) -> Path:
@@ -297,37 +304,55 @@ class SweepResult:
 
 
 def run_sweep(sweep: Sweep, *, scheduler: str | None = None, client: Any = None,
-              n_workers: int | None = None, quiet: bool = False) -> SweepResult:
+              n_workers: int | None = None, quiet: bool = False,
+              only: Sequence[str] | None = None) -> SweepResult:
     """Run the members not yet completed, then write ``out/summary.csv`` and ``summary.nc``.
 
     ``scheduler``: address of a running dask scheduler (``tcp://host:8786``); ``client``: a
     ``distributed.Client`` to use as it is (not closed here); neither: a LocalCluster of
     ``n_workers`` processes (default: one per core, at most one per member to run), closed
     at the end. A member's exception is recorded, never raised. The run folders must be on
-    a file system the workers and this process share.
+    a file system the workers and this process share. ``only``: names of the members to
+    run (ConfigError for a name not in the sweep); the table still has every member.
     """
+    names = [m.name for m in sweep.members]
+    if only is not None:
+        unknown = [n for n in only if n not in names]
+        if unknown:
+            raise ConfigError(f"{unknown[0]!r} is not a member of this sweep; members: "
+                              f"{', '.join(names)}", key="--only")
+        only = list(dict.fromkeys(only))
     out = sweep.out
     out.mkdir(parents=True, exist_ok=True)
     _write_sweep_record(sweep)
     outcome: dict[str, dict[str, str]] = {}
     pending: list[Member] = []
     skipped: list[str] = []
+    resumable: set[str] = set()
     for member in sweep.members:
-        state = _previous_state(out / member.name, member.config)
+        folder = out / member.name
+        state = _previous_state(folder, member.config)
         if state == "completed":
             skipped.append(member.name)
+        elif only is not None and member.name not in only:
+            outcome[member.name] = {"status": state, "error": "not run (--only)"}
         else:
             pending.append(member)
-    with _SweepProgress(len(sweep.members), len(skipped), quiet) as progress:
+            if _can_resume(folder, member.config, state):
+                resumable.add(member.name)
+    shown = len(sweep.members) if only is None else len(only)
+    with _SweepProgress(shown, len(skipped) if only is None else
+                        len([n for n in skipped if n in only]), quiet) as progress:
         if pending:
             with _connect(scheduler, client, n_workers, len(pending)) as (dask_client, threads):
-                _submit_and_wait(dask_client, pending, out, threads, outcome, progress)
+                _submit_and_wait(dask_client, pending, out, threads, outcome, progress, resumable)
     rows = [_member_row(sweep, m, outcome.get(m.name)) for m in sweep.members]
     write_summary_table(rows, out, sweep)
-    return SweepResult(out=out, rows=rows, ran=[m.name for m in pending], skipped=skipped)
+    return SweepResult(out=out, rows=rows, ran=[m.name for m in pending], skipped=skipped,
+                       resumed=[n for n, r in outcome.items() if r.get("resumed")], only=only)
 
 
-def _submit_and_wait(client, pending, out, threads, outcome, progress) -> None:
+def _submit_and_wait(client, pending, out, threads, outcome, progress, resumable=frozenset()) -> None:
     from distributed import as_completed
 
     token = uuid.uuid4().hex[:8]  # task keys unique on a long-lived shared scheduler
@@ -337,8 +362,8 @@ def _submit_and_wait(client, pending, out, threads, outcome, progress) -> None:
         if cfg.run.threads == 0:  # the sweep did not choose: fill the host, never more
             cfg = cfg.with_overrides({"run.threads": threads})
         folder = (out / member.name).resolve()  # workers may have another cwd
-        future = client.submit(_run_member, cfg, str(folder), pure=False,
-                               key=f"sloshsph-{member.name}-{token}")
+        future = client.submit(_run_member, cfg, str(folder), member.name in resumable,
+                               pure=False, key=f"sloshsph-{member.name}-{token}")
         futures[future] = member
     try:
         for future in as_completed(list(futures)):
@@ -354,15 +379,39 @@ def _submit_and_wait(client, pending, out, threads, outcome, progress) -> None:
         raise
 
 
-def _run_member(cfg: Config, folder: str) -> dict[str, str]:
-    """The task: run one member into its folder; an exception becomes a 'failed' record."""
-    from .simulation import run
+def _run_member(cfg: Config, folder: str, resume: bool = False) -> dict[str, Any]:
+    """The task: run one member into its folder, or with ``resume`` continue it from its
+    checkpoint (afresh if that cannot be read); an exception becomes a 'failed' record."""
+    from .checkpoint import ResumeError, RunInUseError
+    from .simulation import resume as resume_run, run
 
     try:
+        if resume:
+            try:
+                resume_run(folder, overrides={"run.threads": cfg.run.threads}, quiet=True)
+                return {"status": "completed", "error": "", "resumed": True}
+            except RunInUseError:
+                raise
+            except ResumeError as exc:  # e.g. no readable checkpoint: start over
+                _log.warning("cannot resume %s (%s); running it afresh", folder, exc)
         run(cfg, folder, overwrite=True, quiet=True)
     except Exception as exc:
         return {"status": "failed", "error": _error_text(exc)}
     return {"status": "completed", "error": ""}
+
+
+def _can_resume(folder: Path, cfg: Config, state: str) -> bool:
+    """An interrupted or killed member with a checkpoint and this member's configuration."""
+    from .checkpoint import CHECKPOINT, PREVIOUS_CHECKPOINT
+
+    if state not in ("interrupted", "running"):
+        return False
+    if not any((folder / n).is_file() for n in (CHECKPOINT, PREVIOUS_CHECKPOINT)):
+        return False
+    try:
+        return _comparable(load_config(folder)) == _comparable(cfg)
+    except ConfigError:
+        return False
 
 
 def _error_text(exc: BaseException) -> str:
