@@ -348,7 +348,7 @@ class CSPH:
         self.grid = Grid.covering(-reach, self.length + reach, -reach, self.height + reach, reach)
         nf = mass.size
         self.n_fluid = nf
-        self._alloc(2 * nf + 16)
+        self._alloc(nf + 1024)  # grows to 1.5x the need at the first build (ghosts)
         self.shep = np.empty(nf)
         self.binv = np.zeros((nf, 6))
         self.set_a = np.zeros(nf, dtype=np.bool_)
