@@ -441,8 +441,8 @@ def print_row(r):
 def markdown(results, alphas, comp, ncpu):
     lines = ["", "### cSPH benchmark", "",
              f"Machine: {os.cpu_count()} logical CPUs visible ({ncpu} usable), "
-             f"Python {sys.version.split()[0]}. Times in ms per RK4 step (4 RHS evaluations + "
-             "the MLS filter).", "",
+             f"Python {sys.version.split()[0]}. Times in ms per RK4 step (4 RHS evaluations, "
+             "plus the MLS filter only with numerics.filter = \"mls\").", "",
              "| threads | N fluid | ghosts | neighbours | ms/step | ghosts | cells | pass 1 | pass 2 "
              "| filter | other | output ms/sample | particle-evals/s | pairs/s | B/particle (tracemalloc) "
              "| B/particle (maxrss) |",
