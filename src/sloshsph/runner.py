@@ -45,7 +45,17 @@ except ImportError:  # Windows: no lock on the run folder
     fcntl = None
 
 
-class ProbeOutput:
+class _SingleFileOutput:
+    """An output backed by one NetCDF writer (``self.writer``)."""
+
+    def flush(self) -> None:
+        self.writer.flush()
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+class ProbeOutput(_SingleFileOutput):
     """Wave probes (M15) at cfg.probes.x: eta = y_s - H, and the tank displacement."""
 
     name = "probes"
@@ -60,14 +70,8 @@ class ProbeOutput:
         eta = sim.surface_heights(self.x) - self.depth
         self.writer.append(sim.t, eta, sim.motion.displacement(sim.t))
 
-    def flush(self) -> None:
-        self.writer.flush()
 
-    def close(self) -> None:
-        self.writer.close()
-
-
-class SurfaceOutput:
+class SurfaceOutput(_SingleFileOutput):
     """The space-time field eta(t, x) on a regular grid including both walls."""
 
     name = "surface"
@@ -83,12 +87,6 @@ class SurfaceOutput:
 
     def sample(self, sim: Simulation) -> None:
         self.writer.append(sim.t, sim.surface_heights(self.x) - self.depth)
-
-    def flush(self) -> None:
-        self.writer.flush()
-
-    def close(self) -> None:
-        self.writer.close()
 
 
 class SnapshotOutput:
