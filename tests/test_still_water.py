@@ -54,3 +54,20 @@ def test_mass_exact_and_particles_inside(still):
     assert sim.state.mass.sum() == sim.total_mass0
     # the fluid volume (weakly compressible) stays within the acoustic density band
     assert abs(sim.state.volume.sum() / sim.state.dv0.sum() - 1.0) < 5e-3
+
+
+@pytest.mark.slow
+def test_still_water_stays_level_past_the_surface_mode():
+    # The paper's literal scheme (numerics.filter = "mls", pressure_gradient = "mls") grows
+    # a mode one row below the surface from round-off at about +2 /s; in this tank it
+    # reached max|u| = 0.33 sqrt(gH) and probe errors of 0.97 dx by t = 12 s (measured,
+    # README "Known shortfalls"). With the defaults (delta-SPH, symmetric pressure sum) the
+    # top rows rearrange once (max speed ~3e-3 sqrt(gH) near 8 s) and the level holds:
+    # measured max|eta| 0.03-0.05 dx over 12-20 s. The thresholds, over 12 s.
+    ov = {**OVERRIDES, "probes.x": [0.05, 0.15, 0.25]}
+    sim, rec = simulate("still", ov, 12.0, ov["probes.x"], 0.05)
+    _, eta, speed, inside = rec.arrays()
+    dx = sim.derived.dx
+    assert np.abs(eta).max() < 0.25 * dx
+    assert speed[-40:].max() < 0.02 * np.sqrt(G * H)
+    assert inside.all()
