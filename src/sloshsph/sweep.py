@@ -61,6 +61,7 @@ from typing import Any
 
 import numpy as np
 
+from .analysis import period_windows
 from .config import BUILTIN_CASES, EXCLUSIVE_GROUPS, Config, ConfigError, load_config
 from .runfolder import RunHandle, open_run
 
@@ -559,21 +560,15 @@ class _SweepProgress:
 def _period_windows(time_s: np.ndarray, period: float) -> list[np.ndarray]:
     """Index arrays of the complete forcing periods in the last half of the record.
 
-    Windows are [kT, (k+1)T); a period counts as complete when the samples reach its end
-    (to 1.5 sampling intervals). The last half is the last max(1, n // 2) of n periods:
-    the start-up transient is left out.
+    The windows of ``analysis.period_windows`` ([kT, (k+1)T), complete when the samples
+    reach its end); the last half is the last max(1, n // 2) of n periods: the start-up
+    transient is left out.
     """
     if time_s.size < 2 or not (math.isfinite(period) and period > 0):
         return []
-    step = float(np.median(np.diff(time_s)))
-    n_full = int(math.floor((time_s[-1] + 1.5 * step) / period + 1e-9))
-    first = n_full - max(1, n_full // 2)
-    windows = []
-    for k in range(max(first, 0), n_full):
-        idx = np.flatnonzero((time_s >= k * period - 1e-9) & (time_s < (k + 1) * period - 1e-9))
-        if idx.size >= 2:
-            windows.append(idx)
-    return windows
+    windows = period_windows(time_s, period)
+    first = len(windows) - max(1, len(windows) // 2)
+    return [w for w in windows[max(first, 0):] if w is not None and w.size >= 2]
 
 
 def _probe_label(x: float) -> str:
