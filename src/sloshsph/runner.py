@@ -287,7 +287,7 @@ def execute(cfg, out=None, overwrite: bool = False, quiet: bool = False):
         _unlock(_lock(target))  # RunInUseError before deleting a live run's files
     folder = prepare_run_folder(target, overwrite)
     lock = _lock(folder)
-    try:
+    with _setting_up(folder, lock):
         logger = setup_run_log(folder / "log.txt")
         sim = Simulation(cfg)
         d = sim.derived
@@ -299,18 +299,26 @@ def execute(cfg, out=None, overwrite: bool = False, quiet: bool = False):
         summary = dict(status="running", version=__version__, case=cfg.name,
                        n_fluid=int(sim.state.n))
         write_summary(folder / "summary.json", summary)
-    except OSError as exc:
-        _unlock(lock)
-        raise OutputError(f"cannot write the run folder {folder}: {exc}", exc.errno) from exc
-    except BaseException:
-        _unlock(lock)
-        raise
     return _drive(folder, sim, outputs, logger, summary, quiet, 0.0, lock)
 
 
 def _unlock(lock) -> None:
     if lock is not None:
         lock.close()
+
+
+@contextmanager
+def _setting_up(folder: Path, lock):
+    """Setting up a run folder: on any failure release the folder's lock; an OSError
+    becomes an OutputError naming the folder."""
+    try:
+        yield
+    except OSError as exc:
+        _unlock(lock)
+        raise OutputError(f"cannot write the run folder {folder}: {exc}", exc.errno) from exc
+    except BaseException:
+        _unlock(lock)
+        raise
 
 
 def resume_run(path, overrides=None, quiet: bool = False):
@@ -338,7 +346,7 @@ def resume_run(path, overrides=None, quiet: bool = False):
     except RunFolderError as e:
         raise ResumeError(str(e)) from None
     lock = _lock(folder)
-    try:
+    with _setting_up(folder, lock):
         cfg = load_config(folder, overrides)
         ckpt = read_checkpoint(folder)
         check_same_config(checkpoint_config(ckpt), cfg, f"{ckpt['path'].name}")
@@ -374,12 +382,6 @@ def resume_run(path, overrides=None, quiet: bool = False):
         summary = dict(status="running", version=__version__, case=cfg.name,
                        n_fluid=int(sim.state.n), resumed=resumed)
         write_summary(folder / "summary.json", summary)
-    except OSError as exc:
-        _unlock(lock)
-        raise OutputError(f"cannot write the run folder {folder}: {exc}", exc.errno) from exc
-    except BaseException:
-        _unlock(lock)
-        raise
     return _drive(folder, sim, outputs, logger, summary, quiet, float(ckpt["wall_time_s"]), lock)
 
 
