@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from sloshsph.config import load_config
-from sloshsph.simulation import Simulation, Schedule
+from sloshsph.driver import Schedule, Simulation
 
 
 class Recorder:
@@ -24,7 +24,7 @@ class Recorder:
         s = sim.state
         L, Ht = sim.cfg.tank.length, sim.cfg.tank.height
         self.t.append(sim.t)
-        self.eta.append(sim.surface_heights(self.x) - sim.derived.fill_depth)
+        self.eta.append(sim.model.surface_heights(self.x) - sim.derived.fill_depth)
         self.speed.append(float(np.sqrt(np.max(s.u ** 2 + s.v ** 2))))
         self.inside.append(bool(np.all((s.x >= 0) & (s.x <= L) & (s.y >= 0) & (s.y <= Ht))))
 
@@ -35,9 +35,9 @@ class Recorder:
 def simulate(case, overrides, t_end, probes_x, interval, callbacks=()):
     """Run ``case`` with ``overrides`` to ``t_end``; returns (sim, recorder)."""
     cfg = load_config(case, overrides=overrides)
-    sim = Simulation(cfg)
     rec = Recorder(probes_x, interval)
-    sim.advance(t_end, outputs=[rec], callbacks=callbacks)
+    sim = Simulation.from_config(cfg, outputs=[rec], callbacks=callbacks)
+    sim.run_until(t_end)
     return sim, rec
 
 

@@ -23,7 +23,7 @@ from sloshsph.checkpoint import (CHECKPOINT, PREVIOUS_CHECKPOINT, ResumeError, c
 from sloshsph.cli import main
 from sloshsph.config import config_to_toml, load_config
 from sloshsph.output import write_summary
-from sloshsph.simulation import Simulation
+from sloshsph.driver import Simulation
 
 # C47 at 4 particles per depth (268 particles), one thread so that round-off is the same in
 # every run; probes every 0.5 ms so that the probe writer's own 200-record flushes (every
@@ -56,13 +56,13 @@ def _kill_itself_at(t_kill: float, cfg_overrides: dict, out, case: str = "C47") 
     code = textwrap.dedent(f"""
         import os, signal
         import sloshsph
-        from sloshsph import simulation
-        step = simulation.Simulation.step
+        from sloshsph.model import Model
+        step = Model.step
         def killing_step(self, t_limit):
             if self.t >= {t_kill!r}:
                 os.kill(os.getpid(), signal.SIGKILL)
             step(self, t_limit)
-        simulation.Simulation.step = killing_step
+        Model.step = killing_step
         cfg = sloshsph.load_config({case!r}, {cfg_overrides!r})
         sloshsph.run(cfg, out={str(out)!r}, quiet=True)
         """)
@@ -171,7 +171,7 @@ def test_signal_stops_at_a_step_checkpoints_and_resumes(tmp_path, one_thread, ca
 
 
 def _small_sim(**overrides):
-    return Simulation(load_config("still", {"numerics.particles_per_depth": 4,
+    return Simulation.from_config(load_config("still", {"numerics.particles_per_depth": 4,
                                             "tank.length": 0.3, "probes.x": [0.1],
                                             **overrides}))
 
@@ -191,7 +191,7 @@ def test_checkpoint_round_trip_rotation_and_fallback(tmp_path, monkeypatch):
     assert ckpt["counters"] == {"probes": 3} and ckpt["wall_time_s"] == 2.5
     for name in ("x", "y", "u", "v", "logj", "mass", "dv0"):
         np.testing.assert_array_equal(ckpt["arrays"][name], getattr(sim.state, name))
-    assert ckpt["diagnostics"]["rho_max"] == sim.diag.rho_max
+    assert ckpt["diagnostics"]["rho_max"] == sim.diagnostics.rho_max
     assert checkpoint_config(ckpt) == sim.cfg
     assert len(ckpt["config_sha256"]) == 64
     # readable without sloshsph, and without pickles
@@ -224,13 +224,14 @@ def test_checkpoint_round_trip_rotation_and_fallback(tmp_path, monkeypatch):
 def _fake_killed_run(folder, overrides=None):
     """A run folder as a kill leaves it right after its first checkpoint, without running
     the solver: config.toml, summary.json 'running', checkpoint.npz, empty outputs."""
-    from sloshsph.runner import _outputs, derived_table
+    from sloshsph.driver.launch import derived_table
+    from sloshsph.driver.samplers import make_outputs
 
     folder.mkdir()
     sim = _small_sim(**(overrides or {}))
     (folder / "config.toml").write_text(config_to_toml(sim.cfg, derived_table(sim)))
     write_summary(folder / "summary.json", {"status": "running"})
-    outputs = _outputs(folder, sim, None)
+    outputs = make_outputs(folder, sim, None)
     for o in outputs:
         o.close()
     write_checkpoint(folder, sim, {o.name: 0 for o in outputs}, wall_time_s=0.0)

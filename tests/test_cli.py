@@ -14,11 +14,8 @@ from pathlib import Path
 import pytest
 
 from sloshsph.cli import main
+from sloshsph.errors import SimulationError
 from sloshsph.config import BUILTIN_CASES, Config, load_config
-
-
-class FakeSimulationError(RuntimeError):
-    pass
 
 
 class FakeRunFolderExists(FileExistsError):
@@ -27,7 +24,9 @@ class FakeRunFolderExists(FileExistsError):
 
 @pytest.fixture
 def fake_sim(monkeypatch):
-    """Install fake sloshsph.simulation / sloshsph.output modules; records the calls."""
+    """Replace the driver's ``run`` by a fake that records the calls (nothing is solved)."""
+    import sloshsph.driver
+
     calls: list[dict] = []
     behaviour: dict = {"raise": None}
 
@@ -37,13 +36,7 @@ def fake_sim(monkeypatch):
             raise behaviour["raise"]
         return types.SimpleNamespace(path=Path(out))
 
-    sim = types.ModuleType("sloshsph.simulation")
-    sim.run = run
-    sim.SimulationError = FakeSimulationError
-    out_mod = types.ModuleType("sloshsph.output")
-    out_mod.RunFolderExists = FakeRunFolderExists
-    monkeypatch.setitem(sys.modules, "sloshsph.simulation", sim)
-    monkeypatch.setitem(sys.modules, "sloshsph.output", out_mod)
+    monkeypatch.setattr(sloshsph.driver, "run", run)
     return types.SimpleNamespace(calls=calls, behaviour=behaviour)
 
 
@@ -132,7 +125,7 @@ def test_run_empty_folder_is_fine(fake_sim, tmp_path):
 
 
 def test_run_unstable_exits_1(fake_sim, capsys, tmp_path):
-    fake_sim.behaviour["raise"] = FakeSimulationError("density out of range at t = 1.2 s")
+    fake_sim.behaviour["raise"] = SimulationError("density out of range at t = 1.2 s")
     assert main(["run", "--out", str(tmp_path / "x")]) == 1
     captured = capsys.readouterr()
     assert "density out of range" in captured.err

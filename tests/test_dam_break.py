@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from sloshsph.config import load_config
-from sloshsph.simulation import Simulation
+from sloshsph.driver import Simulation
 
 DATA = Path(__file__).parent / "data" / "dam_break_koshizuka_oka.csv"
 A_COL = 1.0
@@ -31,11 +31,11 @@ G = 9.81
 def fronts():
     exp = np.loadtxt(DATA, delimiter=",", comments="#", skiprows=4)
     exp = exp[(exp[:, 0] > 0) & (exp[:, 0] <= 3.0)]
-    sim = Simulation(load_config("dambreak"))
+    sim = Simulation.from_config(load_config("dambreak"))
     s, dx = sim.state, sim.derived.dx
     z = []
     for T in exp[:, 0]:
-        sim.advance(T / np.sqrt(2 * G / A_COL))
+        sim.run_until(T / np.sqrt(2 * G / A_COL))
         z.append((s.x[s.y < 2 * dx].max() + 0.5 * dx) / A_COL)
     return exp[:, 0], exp[:, 1], np.array(z), sim
 
@@ -59,4 +59,4 @@ def test_front_late_documented_lead(fronts):
     # The one-particle-thick tip slides at p ~ 0, where the ghost pressure cannot repel it:
     # 15 of 800 particles touch the floor by T = 3 and are mirrored back by the safety net
     # of METHOD.md section 7 (counted in summary.json); guard that count.
-    assert sim.diag.reflected <= 0.025 * s.n
+    assert sim.diagnostics.reflected <= 0.025 * s.n

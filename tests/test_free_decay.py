@@ -4,9 +4,13 @@ Tank L = 1 m, H = 0.25 m (H/L = 0.25: dispersive enough that the third-order
 Tadjbakhsh-Keller correction is 0.2 % at this amplitude), initial surface
 H + a cos(pi x/L) with a = 0.1 H, 10 particles per depth, three periods.
 The period from zero crossings of the wall probe must be within 2 % of 2 pi/omega1.
+The test runs over the integrator registry: every registered integrator must pass it.
 """
 
 import numpy as np
+import pytest
+
+from sloshsph import integrators
 
 from sloshsph.theory import natural_frequency, standing_wave_frequency
 from simruns import simulate, zero_crossing_period
@@ -14,12 +18,13 @@ from simruns import simulate, zero_crossing_period
 L, H, A0 = 1.0, 0.25, 0.025
 
 
-def test_first_mode_period():
+@pytest.mark.parametrize("integrator", integrators.names())
+def test_first_mode_period(integrator):
     omega1 = natural_frequency(1, L, H)
     T1 = 2 * np.pi / omega1
     ov = {"tank.length": L, "tank.fill_depth": H, "tank.height": 0.6, "motion.kind": "none",
           "initial.standing_wave_amplitude": A0, "numerics.particles_per_depth": 10,
-          "probes.x": [0.02, 0.98]}
+          "probes.x": [0.02, 0.98], "numerics.integrator": integrator}
     sim, rec = simulate("still", ov, 3.2 * T1, ov["probes.x"], 0.005)
     t, eta, _, _ = rec.arrays()
     period, crossings = zero_crossing_period(t, eta[:, 0])

@@ -7,7 +7,7 @@ differ by the particle arrangement, so they must agree to within a particle spac
 import numpy as np
 
 from sloshsph.config import load_config
-from sloshsph.simulation import Simulation, Schedule
+from sloshsph.driver import Schedule, Simulation
 
 
 class CrossCheck:
@@ -18,16 +18,16 @@ class CrossCheck:
 
     def sample(self, sim):
         s, dx = sim.state, sim.derived.dx
-        shep = sim.surface_heights(self.xs)
+        shep = sim.model.surface_heights(self.xs)
         top = [s.y[np.abs(s.x - x0) < dx].max() + 0.5 * dx for x0 in self.xs]
         self.rows.append((shep, np.array(top)))
 
 
 def test_shepard_probe_matches_highest_particle():
     cfg = load_config("C47", overrides={"numerics.particles_per_depth": 6})
-    sim = Simulation(cfg)
     cc = CrossCheck([0.01, 0.05, 0.3, 0.5, 0.95, 0.99], 0.02)
-    sim.advance(0.5 * sim.derived.period, outputs=[cc])
+    sim = Simulation.from_config(cfg, outputs=[cc])
+    sim.run_until(0.5 * sim.derived.period)
     shep = np.array([r[0] for r in cc.rows])
     top = np.array([r[1] for r in cc.rows])
     dx = sim.derived.dx

@@ -10,6 +10,7 @@ no particle leaving the tank.
 import numpy as np
 import pytest
 
+from sloshsph import schemes
 from simruns import simulate
 
 H = 0.06
@@ -17,9 +18,11 @@ G = 9.81
 OVERRIDES = {"tank.length": 0.3, "numerics.particles_per_depth": 8, "probes.x": [0.01, 0.05, 0.15, 0.25, 0.29]}
 
 
-@pytest.fixture(scope="module")
-def still():
-    return simulate("still", OVERRIDES, 3.0, OVERRIDES["probes.x"], 0.01)
+@pytest.fixture(scope="module", params=schemes.names())
+def still(request):
+    """Every registered scheme must hold still water."""
+    return simulate("still", {**OVERRIDES, "numerics.scheme": request.param}, 3.0,
+                    OVERRIDES["probes.x"], 0.01)
 
 
 def test_bottom_pressure_hydrostatic(still):
@@ -27,7 +30,7 @@ def test_bottom_pressure_hydrostatic(still):
     s = sim.state
     dx = sim.derived.dx
     bottom = s.y < dx  # first row, centred dx/2 above the floor
-    p = sim.pressure()[bottom]
+    p = sim.model.pressure()[bottom]
     # extrapolate each bottom-row pressure to the floor with the local hydrostatic gradient
     p_floor = p + sim.cfg.fluid.density * G * s.y[bottom]
     expected = sim.cfg.fluid.density * G * H
@@ -50,21 +53,22 @@ def test_mass_exact_and_particles_inside(still):
     sim, rec = still
     *_, inside = rec.arrays()
     assert inside.all()
-    assert sim.diag.reflected == 0
-    assert sim.state.mass.sum() == sim.total_mass0
+    assert sim.diagnostics.reflected == 0
+    assert sim.state.mass.sum() == sim.model.total_mass0
     # the fluid volume (weakly compressible) stays within the acoustic density band
     assert abs(sim.state.volume.sum() / sim.state.dv0.sum() - 1.0) < 5e-3
 
 
 @pytest.mark.slow
-def test_still_water_stays_level_past_the_surface_mode():
+@pytest.mark.parametrize("scheme", schemes.names())
+def test_still_water_stays_level_past_the_surface_mode(scheme):
     # The paper's literal scheme (numerics.filter = "mls", pressure_gradient = "mls") grows
     # a mode one row below the surface from round-off at about +2 /s; in this tank it
     # reached max|u| = 0.33 sqrt(gH) and probe errors of 0.97 dx by t = 12 s (measured,
     # README "Known shortfalls"). With the defaults (delta-SPH, symmetric pressure sum) the
     # top rows rearrange once (max speed ~3e-3 sqrt(gH) near 8 s) and the level holds:
     # measured max|eta| 0.03-0.05 dx over 12-20 s. The issue's thresholds, over 12 s.
-    ov = {**OVERRIDES, "probes.x": [0.05, 0.15, 0.25]}
+    ov = {**OVERRIDES, "probes.x": [0.05, 0.15, 0.25], "numerics.scheme": scheme}
     sim, rec = simulate("still", ov, 12.0, ov["probes.x"], 0.05)
     _, eta, speed, inside = rec.arrays()
     dx = sim.derived.dx

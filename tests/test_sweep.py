@@ -242,16 +242,17 @@ def test_killed_member_resumes_from_its_checkpoint_and_only_runs_one(tmp_path, d
     # the checkpoint at 0.2 s (one period of omega = 5 omega1 lasts 0.52 s)
     code = textwrap.dedent(f"""
         import os, signal
-        from sloshsph import simulation
+        from sloshsph import driver
+        from sloshsph.model import Model
         from sloshsph.sweep import load_sweep
-        step = simulation.Simulation.step
+        step = Model.step
         def killing_step(self, t_limit):
             if self.t >= 0.3:
                 os.kill(os.getpid(), signal.SIGKILL)
             step(self, t_limit)
-        simulation.Simulation.step = killing_step
+        Model.step = killing_step
         member = load_sweep({str(sweep_file)!r}).members[1]
-        simulation.run(member.config, {str(killed)!r}, quiet=True)
+        driver.run(member.config, {str(killed)!r}, quiet=True)
         """)
     assert subprocess.run([sys.executable, "-c", code], timeout=300).returncode == -signal.SIGKILL
     assert json.loads((killed / "summary.json").read_text())["status"] == "running"

@@ -4,20 +4,21 @@ import numpy as np
 import pytest
 
 from sloshsph.config import load_config
-from sloshsph.simulation import Simulation, SimulationError
+from sloshsph.driver import Simulation
+from sloshsph.errors import SimulationError
 
 OV = {"numerics.particles_per_depth": 6, "tank.length": 0.3, "probes.x": [0.1]}
 
 
 def test_non_finite_state_is_reported():
-    sim = Simulation(load_config("still", overrides=OV))
+    sim = Simulation.from_config(load_config("still", overrides=OV))
     sim.state.v[5] = np.nan
     with pytest.raises(SimulationError, match=r"non-finite state at t = .* near x = "):
         sim.step(1.0)
 
 
 def test_collapsing_time_step_is_reported():
-    sim = Simulation(load_config("still", overrides=OV))
+    sim = Simulation.from_config(load_config("still", overrides=OV))
     sim.state.u[3] = 1e5  # an exploded velocity: M14 would take steps 1e-4 of the acoustic one
     with pytest.raises(SimulationError, match="time step collapsed"):
         for _ in range(5):
@@ -28,7 +29,7 @@ def test_collapsing_time_step_is_reported():
 
 
 def _sim(**watchdog):
-    return Simulation(load_config("still", overrides={
+    return Simulation.from_config(load_config("still", overrides={
         **OV, **{f"watchdog.{k}": v for k, v in watchdog.items()}}))
 
 
@@ -81,9 +82,9 @@ def test_wall_crossings_above_the_fraction_are_reported():
 def test_particle_outside_after_the_safety_net_is_reported(monkeypatch):
     # the mirror puts every particle back unless it crossed by more than the tank: replace it
     # by one that does nothing, so that the particle stays outside
-    import sloshsph.simulation as simulation
+    import sloshsph.model.model as model
 
-    monkeypatch.setattr(simulation, "reflect_into_tank", lambda x, y, u, v, length, height: 0)
+    monkeypatch.setattr(model, "reflect_into_tank", lambda x, y, u, v, length, height: 0)
     sim = _sim()
     sim.state.x[0] = 1e-9
     sim.state.u[0] = -1.0

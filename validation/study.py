@@ -79,16 +79,16 @@ def suite_checks():
     t, eta, _, _ = rec.arrays()
     res["linear_sway_rms_over_peak"] = rms_rel(eta[:, 0], linear_sway_elevation(0.05, t, L, H, A, w))
     from sloshsph.config import load_config
-    from sloshsph.simulation import Simulation
+    from sloshsph.driver import Simulation
 
     exp = np.loadtxt(HERE.parent / "tests/data/dam_break_koshizuka_oka.csv", delimiter=",",
                      comments="#", skiprows=4)
     exp = exp[(exp[:, 0] > 0) & (exp[:, 0] <= 3.0)]
-    sim = Simulation(load_config("dambreak"))
+    sim = Simulation.from_config(load_config("dambreak"))
     s, dx = sim.state, sim.derived.dx
     err = []
     for T, Z in exp:
-        sim.advance(T / np.sqrt(2 * 9.81))
+        sim.run_until(T / np.sqrt(2 * 9.81))
         err.append((s.x[s.y < 2 * dx].max() + 0.5 * dx) / Z - 1)
     res["dam_break_front_error_by_T"] = {f"{T:.3f}": e for T, e in zip(exp[:, 0], err)}
     return res

@@ -19,7 +19,8 @@ __version__ = "0.1.0"
 
 from .config import Config, ConfigError, load_config  # noqa: E402
 from .runfolder import RunHandle, open_run  # noqa: E402
-from .simulation import SimulationError, resume, run  # noqa: E402
+from .driver import resume, run  # noqa: E402
+from .errors import SimulationError  # noqa: E402
 
 __all__ = ["Config", "ConfigError", "RunHandle", "SimulationError", "__version__", "load_config",
            "open_run", "resume", "run"]

@@ -51,7 +51,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     # Refuse before importing (and compiling) the solver; it checks again itself.
     if not args.overwrite and _is_nonempty(out):
         return _refuse_existing(out)
-    from sloshsph.simulation import SimulationError, run
+    from sloshsph.driver import run
+    from sloshsph.errors import SimulationError
 
     try:
         handle = run(cfg, out, overwrite=args.overwrite, quiet=args.quiet)
@@ -81,7 +82,8 @@ def _resume(args: argparse.Namespace) -> int:
                f"{', '.join(given)} cannot be given with it")
         return 2
     overrides = parse_set_options(args.set)
-    from sloshsph.simulation import SimulationError, resume
+    from sloshsph.driver import resume
+    from sloshsph.errors import SimulationError
 
     folder = Path(args.resume)
     try:

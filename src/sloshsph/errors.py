@@ -31,3 +31,32 @@ class OutputError(_MessageOSError):
     marked ``failed`` and what was written before stays readable (exit status 1)."""
 
     exit_status = 1
+
+
+class SimulationError(RuntimeError):
+    """A run that went unstable; the message says what, when and where.
+
+    The watchdog (``sloshsph.driver.watchdog``) also sets ``cause`` (a short name:
+    non_finite, outside, reflected, density, speed, time_step), ``t``, ``step``,
+    ``particle`` (index) and ``position`` (x, y), which the driver saves to summary.json.
+    """
+
+    def __init__(self, message: str, *, cause: str | None = None, t: float | None = None,
+                 step: int | None = None, particle: int | None = None,
+                 position: tuple[float, float] | None = None):
+        super().__init__(message)
+        self.cause, self.t, self.step = cause, t, step
+        self.particle, self.position = particle, position
+
+    def __reduce__(self):  # keep the details across processes (sweeps on a cluster)
+        return (_rebuild_simulation_error, (str(self), self.details()))
+
+    def details(self) -> dict:
+        return dict(cause=self.cause, t=self.t, step=self.step, particle=self.particle,
+                    x=None if self.position is None else self.position[0],
+                    y=None if self.position is None else self.position[1])
+
+
+def _rebuild_simulation_error(message: str, details: dict) -> SimulationError:
+    x, y = details.pop("x"), details.pop("y")
+    return SimulationError(message, position=None if x is None else (x, y), **details)

@@ -27,7 +27,7 @@ Design choices, and why:
   and whose saved configuration equals the member's (``run.threads`` aside) is not run
   again; an interrupted or killed member (``interrupted`` or still ``running`` in its
   summary, with a checkpoint and the same configuration) resumes from its checkpoint
-  (:func:`sloshsph.simulation.resume`); anything else (new, failed, or a changed
+  (:func:`sloshsph.driver.resume`); anything else (new, failed, or a changed
   ``[set]``) is run into its folder again. So an interrupted sweep resumes by running the
   same command. ``only`` (``--only NAME``) runs just the named members, by the same rules.
 * **A failing member fails alone.** Its exception is caught inside its task and recorded
@@ -384,7 +384,7 @@ def _run_member(cfg: Config, folder: str, resume: bool = False) -> dict[str, Any
     """The task: run one member into its folder, or with ``resume`` continue it from its
     checkpoint (afresh if that cannot be read); an exception becomes a 'failed' record."""
     from .checkpoint import ResumeError, RunInUseError
-    from .simulation import resume as resume_run, run
+    from .driver import resume as resume_run, run
 
     try:
         if resume:
@@ -416,7 +416,7 @@ def _can_resume(folder: Path, cfg: Config, state: str) -> bool:
 
 
 def _error_text(exc: BaseException) -> str:
-    from .simulation import SimulationError
+    from .errors import SimulationError
 
     text = str(exc) if isinstance(exc, SimulationError) else f"{type(exc).__name__}: {exc}"
     return " ".join(text.split())  # one line: it is a cell of summary.csv

@@ -17,9 +17,10 @@ import numba as nb
 import numpy as np
 
 from ..physics.ghosts import count_ghosts, fill_ghosts, ghost_density_gradients, ghost_images
-from ..physics.kernels import Kernel, kernel_from_pair, kernel_pair, kernel_w
+from ..physics.kernels import Kernel, get_kernel, kernel_from_pair, kernel_pair, kernel_w
 from ..physics.mls import condition_number, sym3_inverse
 from ..physics.neighbours import Grid, build_cells, cell_of, verlet_list
+from .registry import register_scheme
 
 
 @nb.njit(cache=True)
@@ -483,3 +484,15 @@ class CSPH:
                         nbh.y, nbh.dv, self.h, self.support, self.kernel.kind, nbh.cell_start,
                         nbh.order, g.xmin, g.ymin, g.size, g.ncx, g.ncy, out)
         return out
+
+
+@register_scheme("csph")
+def build_csph(cfg, derived, state) -> CSPH:
+    """The paper's corrected SPH (docs/method.md §3-§7) from a validated configuration."""
+    n = cfg.numerics
+    return CSPH(kernel=get_kernel(n.kernel), h=derived.h, length=cfg.tank.length,
+                height=cfg.tank.height, rho0=cfg.fluid.density, c0=derived.c0,
+                viscosity_alpha=n.viscosity_alpha, kappa_max=n.mls_condition_max,
+                filter_condition_max=n.filter_condition_max,
+                delta=n.delta if n.filter == "delta" else 0.0,
+                mls_momentum=n.pressure_gradient == "mls", mass=state.mass, dv0=state.dv0)

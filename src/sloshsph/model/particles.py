@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..physics.eos import density_from_pressure
+
 
 @dataclass
 class ParticleState:
@@ -70,7 +72,7 @@ def hydrostatic_state(xs, ys, dvol, top, *, rho0, gravity, c0, u0=0.0) -> Partic
     balance (the linear law p = rho0 g (top - y) leaves a residual of order g H/c0^2).
     """
     p = rho0 * c0 * c0 * np.expm1(gravity * (top - ys) / (c0 * c0))
-    rho = rho0 + p / (c0 * c0)
+    rho = density_from_pressure(p, rho0, c0)
     n = xs.size
     return ParticleState(
         x=xs.astype(float).copy(),

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .particles import ParticleState, column_lattice, hydrostatic_state
-from .physics.motion import AtRest, Sway, initial_fluid_velocity
+from ..physics.motion import AtRest, Sway, initial_fluid_velocity
 
 
 def tank_motion(cfg, derived):

@@ -1,0 +1,108 @@
+"""Samplers: the outputs a simulation samples on their own schedules (probes, the
+free-surface field, particle snapshots), each backed by its writer in ``sloshsph.io``.
+
+Each has ``name`` (its counter's key in a checkpoint), ``schedule``, ``sample(sim)``,
+``flush()`` and ``close()``; a resumed output continues from its checkpoint's counter.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..output import ParticleWriter, ProbeWriter, SurfaceWriter, VTKSeriesWriter
+from .schedule import Schedule
+
+
+class _SingleFileOutput:
+    """An output backed by one NetCDF writer (``self.writer``)."""
+
+    def flush(self) -> None:
+        self.writer.flush()
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+class ProbeOutput(_SingleFileOutput):
+    """Wave probes (M15) at cfg.probes.x: eta = y_s - H, and the tank displacement."""
+
+    name = "probes"
+
+    def __init__(self, folder: Path, sim, attrs: dict, resume: int | None = None):
+        self.x = np.asarray(sim.cfg.probes.x, float)
+        self.schedule = Schedule(sim.cfg.probes.interval, k=resume or 0)
+        self.writer = ProbeWriter(folder / "probes.nc", self.x, attrs, resume_records=resume)
+        self.depth = sim.derived.fill_depth
+
+    def sample(self, sim) -> None:
+        eta = sim.model.surface_heights(self.x) - self.depth
+        self.writer.append(sim.t, eta, sim.model.motion.displacement(sim.t))
+
+
+class SurfaceOutput(_SingleFileOutput):
+    """The space-time field eta(t, x) on a regular grid including both walls."""
+
+    name = "surface"
+
+    def __init__(self, folder: Path, sim, attrs: dict, resume: int | None = None):
+        cfg = sim.cfg
+        spacing = cfg.output.surface_spacing or 2.0 * sim.derived.dx
+        n = max(2, int(round(cfg.tank.length / spacing)))
+        self.x = np.linspace(0.0, cfg.tank.length, n + 1)
+        self.schedule = Schedule(cfg.output.surface_interval, k=resume or 0)
+        self.writer = SurfaceWriter(folder / "surface.nc", self.x, attrs, resume_records=resume)
+        self.depth = sim.derived.fill_depth
+
+    def sample(self, sim) -> None:
+        self.writer.append(sim.t, sim.model.surface_heights(self.x) - self.depth)
+
+
+class SnapshotOutput:
+    """Particle snapshots to particles.nc (and a ParaView series with output.vtk)."""
+
+    name = "particles"
+
+    def __init__(self, folder: Path, sim, attrs: dict, resume: int | None = None):
+        self.schedule = Schedule(sim.cfg.output.snapshot_interval, k=resume or 0)
+        self.writer = ParticleWriter(folder / "particles.nc", sim.state.n, attrs,
+                                     resume_records=resume)
+        self.vtk = (VTKSeriesWriter(folder / "vtk", resume_entries=resume)
+                    if sim.cfg.output.vtk else None)
+
+    def sample(self, sim) -> None:
+        s = sim.state
+        fields = dict(x=s.x, y=s.y, u=s.u, v=s.v, p=sim.model.pressure(), rho=s.density)
+        self.writer.append(sim.t, fields)
+        if self.vtk is not None:
+            self.vtk.append(sim.t, s.x, s.y, {k: fields[k] for k in ("u", "v", "p", "rho")})
+
+    def flush(self) -> None:
+        self.writer.flush()
+
+    def close(self) -> None:
+        try:
+            self.writer.close()
+        finally:
+            if self.vtk is not None:
+                self.vtk.close()
+
+
+def make_outputs(folder: Path, sim, counters: dict | None) -> list:
+    """The outputs the configuration asks for; ``counters`` (from a checkpoint) resume
+    each at its sample count."""
+    cfg = sim.cfg
+    d = sim.derived
+    attrs = dict(omega=d.omega, omega1=d.omega1, period=d.period, fill_depth=d.fill_depth,
+                 case=cfg.name)
+    kinds = [ProbeOutput]
+    if cfg.output.surface_interval > 0:
+        kinds.append(SurfaceOutput)
+    if cfg.output.snapshot_interval > 0:
+        kinds.append(SnapshotOutput)
+    outputs = []
+    for kind in kinds:
+        resume = None if counters is None else int(counters.get(kind.name, 0))
+        outputs.append(kind(folder, sim, attrs, resume))
+    return outputs

@@ -1,0 +1,11 @@
+"""Time integrators, selected by ``numerics.integrator`` from a registry.
+
+Importing the package registers every integrator; add one by writing a module with a
+``@register_integrator`` step function and importing it here.
+"""
+
+from . import rk4  # noqa: F401  (registers "rk4")
+from .registry import Integrator, get_integrator, names, register_integrator
+from .timestep import dynamic_time_step
+
+__all__ = ["Integrator", "dynamic_time_step", "get_integrator", "names", "register_integrator"]

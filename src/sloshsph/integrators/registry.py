@@ -1,0 +1,59 @@
+"""The integrator registry: time integrators register under a name that
+``numerics.integrator`` selects (README, Configuration).
+
+An integrator is a function ``step(rates, t, state, dt, k1) -> state`` over tuples of
+arrays: ``rates(t, state)`` returns a tuple of the same shape, and ``k1 = rates(t, state)``
+comes from the caller, because the dynamic step (docs/method.md, M14) is chosen from the
+first stage's rates. ``register_integrator`` also records the integrator's stage count and
+its stability limit on the imaginary axis (the acoustic Courant number it tolerates).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+State = tuple[np.ndarray, ...]
+Rates = Callable[[float, State], State]
+Step = Callable[[Rates, float, State, float, State], State]
+
+
+@dataclass(frozen=True)
+class Integrator:
+    """A registered integrator: its step function and what a user must know of it."""
+
+    name: str
+    step: Step
+    stages: int
+    courant_limit: float
+    description: str
+
+
+_INTEGRATORS: dict[str, Integrator] = {}
+
+
+def register_integrator(name: str, *, stages: int, courant_limit: float, description: str):
+    """Decorator: register ``step`` under ``name``."""
+
+    def add(step: Step) -> Step:
+        if name in _INTEGRATORS:
+            raise ValueError(f"integrator {name!r} is registered twice")
+        _INTEGRATORS[name] = Integrator(name, step, stages, courant_limit, description)
+        return step
+
+    return add
+
+
+def names() -> tuple[str, ...]:
+    """The registered integrators' names, in registration order."""
+    return tuple(_INTEGRATORS)
+
+
+def get_integrator(name: str) -> Integrator:
+    """The integrator registered as ``name``; KeyError listing the registered ones."""
+    try:
+        return _INTEGRATORS[name]
+    except KeyError:
+        raise KeyError(f"unknown integrator {name!r}; registered: {', '.join(names())}") from None

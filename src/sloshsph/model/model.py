@@ -1,0 +1,174 @@
+"""The model: particle state, scheme and integrator, advanced one time step at a time.
+
+The model knows nothing of the loop, the outputs or the watchdog (those are the driver's,
+``sloshsph.driver``). A step chooses its size from the first stage's rates (docs/method.md
+§9, M14), never passes the time the caller names (so the driver lands on its output
+times), mirrors particles that crossed a wall back (the safety net of docs/method.md §7)
+and applies the spatial filter (§6). What the step saw is kept in ``last_step`` for the
+watchdog.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from ..errors import SimulationError
+from ..integrators import dynamic_time_step, get_integrator
+from ..physics.eos import pressure_from_density
+from ..physics.ghosts import reflect_into_tank
+from ..schemes import get_scheme
+from .initial import initial_state, tank_motion
+
+
+@dataclass
+class StepReport:
+    """What one step saw, for the watchdog: max|u| and max|a| at its start (m/s, m/s^2),
+    the dynamic step M14 chose before landing on ``t_limit`` (s), the acoustic step
+    courant h/c0 (s), how many particles the safety net mirrored back, which ones had
+    crossed a wall, and whether the step outran the neighbour skin (a forced rebuild)."""
+
+    umax: float = 0.0
+    amax: float = 0.0
+    amax_particle: int = 0
+    dt_dynamic: float = math.inf
+    dt_acoustic: float = math.inf
+    mirrored: int = 0
+    crossed: np.ndarray | None = None
+    forced_rebuild: bool = False
+
+
+class Model:
+    """A configured tank: ``state`` (ParticleState), ``motion``, ``scheme``, ``integrator``
+    and the clock ``t``, ``steps``, ``dt``.
+
+    ``step(t_limit)`` advances one step; ``surface_heights``/``pressure`` measure the
+    current state; ``snapshot``/``restore`` carry it across a checkpoint.
+    """
+
+    def __init__(self, cfg):
+        self.cfg = cfg
+        self.derived = d = cfg.derived()
+        if cfg.run.threads > 0:
+            numba.set_num_threads(min(cfg.run.threads, numba.config.NUMBA_NUM_THREADS))
+        self.motion = tank_motion(cfg, d)
+        self.state = initial_state(cfg, d, self.motion)
+        self.scheme = get_scheme(cfg.numerics.scheme)(cfg, d, self.state)
+        self.integrator = get_integrator(getattr(cfg.numerics, "integrator", "rk4"))  # MERGE
+        self.t = 0.0
+        self.steps = 0
+        self.dt = 0.0
+        self.total_mass0 = float(self.state.mass.sum())
+        self.last_step = StepReport()
+        # the state at the start of the current step (references: a step makes new
+        # arrays), i.e. the last one the watchdog passed; saved on a failure
+        self.previous = (self.t, self.steps, self.state.arrays())
+        self._fresh_neighbourhood = False
+
+    # -- one step ------------------------------------------------------------------------
+    def rates(self, t, st):
+        """(dx/dt, dy/dt, du/dt, dv/dt, d lnJ/dt) of the state tuple ``st`` at time t."""
+        x, y, u, v, lj = st
+        du, dv, dl = self.scheme.rates(x, y, u, v, lj, self.motion.body_force(t))
+        return u, v, du, dv, dl
+
+    def step(self, t_limit: float) -> None:
+        """One step of dynamic size (M14), not beyond ``t_limit``; then the filter (§6).
+
+        Raises SimulationError only when the rates are not finite (no step size can be
+        chosen); every other limit is the watchdog's."""
+        s = self.state
+        d = self.derived
+        courant = self.cfg.numerics.courant
+        st = s.arrays()
+        self.previous = (self.t, self.steps, st)
+        self.scheme.begin_step()  # neighbour structure built once, reused by the step
+        k1 = self.rates(self.t, st)
+        umax = float(np.sqrt(np.max(s.u * s.u + s.v * s.v)))
+        a2 = k1[2] * k1[2] + k1[3] * k1[3]
+        amax = float(np.sqrt(np.max(a2)))
+        if not (math.isfinite(umax) and math.isfinite(amax)):
+            self.raise_non_finite(k1[2], k1[3])
+        dt_dynamic = dynamic_time_step(h=d.h, c0=d.c0, umax=umax, amax=amax, nu=d.nu,
+                                       courant=courant)
+        # land exactly on t_limit with equal steps, never a sliver
+        n_left = math.ceil((t_limit - self.t) / dt_dynamic - 1e-3)
+        dt = (t_limit - self.t) / max(n_left, 1)
+        x, y, u, v, lj = self.integrator.step(self.rates, self.t, st, dt, k1)
+        length, height = self.cfg.tank.length, self.cfg.tank.height
+        crossed = (x < 0.0) | (x > length) | (y < 0.0) | (y > height)
+        mirrored = reflect_into_tank(x, y, u, v, length, height)
+        s.x, s.y, s.u, s.v, s.logj = x, y, u, v, lj
+        forced_rebuild = 2.0 * self.scheme.displacement_since_build(x, y) > self.scheme.skin
+        if forced_rebuild:
+            # not expected below max|u|/c0 ~ 0.3; rebuild for the filter and probes
+            self.scheme.begin_step()
+        self.t = t_limit if n_left <= 1 else self.t + dt
+        self.steps += 1
+        self.dt = dt
+        self.last_step = StepReport(umax=umax, amax=amax, amax_particle=int(np.argmax(a2)),
+                                    dt_dynamic=dt_dynamic,
+                                    dt_acoustic=courant * d.h / d.c0, mirrored=mirrored,
+                                    crossed=crossed, forced_rebuild=forced_rebuild)
+        self._fresh_neighbourhood = False
+        n = self.cfg.numerics
+        if n.filter == "mls" and self.steps % n.filter_interval == 0:
+            s.logj = self.scheme.filtered_logj(x, y, u, v, lj, self.motion.body_force(self.t))
+            self._fresh_neighbourhood = True
+
+    def raise_non_finite(self, *extra) -> None:
+        """SimulationError naming the first particle with a non-finite value (in the state
+        or in ``extra`` arrays); returns if everything is finite."""
+        s = self.state
+        bad = np.zeros(s.n, dtype=bool)
+        for a in (s.x, s.y, s.u, s.v, s.logj) + extra:
+            bad |= ~np.isfinite(a)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise SimulationError(
+                f"non-finite state at t = {self.t:.6g} s (step {self.steps}), "
+                f"{int(bad.sum())} particles, first {i} near x = {s.x[i]:.4g}, y = {s.y[i]:.4g}",
+                cause="non_finite", t=self.t, step=self.steps, particle=i,
+                position=(float(s.x[i]), float(s.y[i])))
+
+    # -- measurements --------------------------------------------------------------------
+    def surface_heights(self, xs: np.ndarray) -> np.ndarray:
+        """M15 free-surface height (m above the floor) at each x, current state."""
+        if not self._fresh_neighbourhood:
+            s = self.state
+            self.scheme.neighbourhood(s.x, s.y, s.u, s.v, s.logj, self.motion.body_force(self.t))
+            self._fresh_neighbourhood = True
+        return self.scheme.surface_heights(np.asarray(xs, float), 0.5 * self.derived.dx)
+
+    def pressure(self) -> np.ndarray:
+        """Particle pressures (Pa), M1."""
+        return pressure_from_density(self.state.density, self.cfg.fluid.density, self.derived.c0)
+
+    # -- checkpoints ---------------------------------------------------------------------
+    def snapshot(self) -> dict:
+        """What an exact continuation needs besides the configuration: the particle
+        arrays, t, steps and dt."""
+        s = self.state
+        return dict(arrays=dict(x=s.x, y=s.y, u=s.u, v=s.v, logj=s.logj, mass=s.mass, dv0=s.dv0),
+                    t=self.t, steps=self.steps, dt=self.dt)
+
+    def restore(self, snap: dict) -> None:
+        """Continue from ``snapshot()``'s values. The scheme rebuilds its neighbour
+        structure at the start of every step (``begin_step``), so nothing else carries
+        over."""
+        a = snap["arrays"]
+        s = self.state
+        if a["x"].shape != s.x.shape:
+            raise ValueError(f"checkpoint has {a['x'].size} particles, this configuration "
+                             f"{s.n}")
+        # mass and dv0 are shared with the scheme: copy into them, never rebind
+        np.copyto(s.mass, a["mass"])
+        np.copyto(s.dv0, a["dv0"])
+        s.x, s.y, s.u, s.v, s.logj = (np.array(a[k], dtype=np.float64)
+                                      for k in ("x", "y", "u", "v", "logj"))
+        self.t, self.steps, self.dt = float(snap["t"]), int(snap["steps"]), float(snap["dt"])
+        self.previous = (self.t, self.steps, s.arrays())
+        self._fresh_neighbourhood = False
