@@ -27,7 +27,8 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from sloshsph.cli import main
-from sloshsph.config import EXCLUSIVE_GROUPS, Config, _toml_key, _toml_value, load_config
+from sloshsph.config import EXCLUSIVE_GROUPS, Config, load_config
+from sloshsph.config.writing import _toml_key, _toml_value
 
 # 60 examples per test in the suite (about 0.3 s each); SLOSHSPH_FUZZ_EXAMPLES=5000 for a
 # longer hunt

@@ -18,11 +18,12 @@ import pytest
 import xarray as xr
 
 import sloshsph
-from sloshsph.checkpoint import (CHECKPOINT, PREVIOUS_CHECKPOINT, ResumeError, checkpoint_config,
-                                 read_checkpoint, write_checkpoint)
 from sloshsph.cli import main
 from sloshsph.config import config_to_toml, load_config
-from sloshsph.output import write_summary
+from sloshsph.errors import ResumeError
+from sloshsph.io.checkpoint import (CHECKPOINT, PREVIOUS_CHECKPOINT, checkpoint_config,
+                                    read_checkpoint, write_checkpoint)
+from sloshsph.io.runfolder import write_summary
 from sloshsph.simulation import Simulation
 
 # C47 at 4 particles per depth (268 particles), one thread so that round-off is the same in

@@ -16,13 +16,13 @@ import pytest
 from sloshsph.config import (
     BUILTIN_CASES,
     Config,
-    ConfigError,
     Derived,
     builtin_case_path,
     config_to_toml,
     load_config,
     parse_set_options,
 )
+from sloshsph.errors import ConfigError
 
 # ------------------------------------------------------------------ built-in cases
 

@@ -20,7 +20,8 @@ import xarray as xr
 
 import sloshsph
 from sloshsph.cli import main
-from sloshsph.output import ParticleWriter, ProbeWriter, SurfaceWriter, VTKSeriesWriter
+from sloshsph.io.netcdf import ParticleWriter, ProbeWriter, SurfaceWriter
+from sloshsph.io.vtk import VTKSeriesWriter
 
 ATTRS = dict(omega=1.0, omega1=1.0, period=6.0, fill_depth=0.1, case="k")
 
@@ -29,12 +30,12 @@ ATTRS = dict(omega=1.0, omega1=1.0, period=6.0, fill_depth=0.1, case="k")
 CRASH_SCRIPT = textwrap.dedent("""
     import os, signal, sys
     import numpy as np
-    from sloshsph import output
+    from sloshsph.io import netcdf, records
     path, crash = sys.argv[1], sys.argv[2]
     calls = {"flush": 0, "replace": 0}
     def die():
         os.kill(os.getpid(), signal.SIGKILL)
-    write = output._RecordWriter._write
+    write = records.RecordWriter._write
     def write_then_die(self, ds, block):
         write(self, ds, block)
         if crash == "hdf5" and calls["flush"] == 3:
@@ -52,14 +53,14 @@ CRASH_SCRIPT = textwrap.dedent("""
         if calls["flush"] == 3 and crash == "link":
             die()
         link(src, dst)
-    output._RecordWriter._write = write_then_die
-    output.os.replace, output.os.link = patched_replace, patched_link
-    commit = output._RecordWriter._commit
+    records.RecordWriter._write = write_then_die
+    records.os.replace, records.os.link = patched_replace, patched_link
+    commit = records.RecordWriter._commit
     def counting_commit(self, block):
         calls["flush"] += 1
         commit(self, block)
-    output._RecordWriter._commit = counting_commit
-    w = output.ProbeWriter(path, np.arange(3.0), dict(omega=1.0, omega1=1.0, period=6.0,
+    records.RecordWriter._commit = counting_commit
+    w = netcdf.ProbeWriter(path, np.arange(3.0), dict(omega=1.0, omega1=1.0, period=6.0,
                            fill_depth=0.1, case="k"), flush_every=4)
     for k in range(12):
         w.append(0.1 * k, np.full(3, float(k)), 0.0)
@@ -93,7 +94,7 @@ def test_writer_killed_inside_a_flush_keeps_every_flushed_record(tmp_path, crash
 RANDOM_KILL_SCRIPT = textwrap.dedent("""
     import sys
     import numpy as np
-    from sloshsph.output import SurfaceWriter
+    from sloshsph.io.netcdf import SurfaceWriter
     w = SurfaceWriter(sys.argv[1], np.linspace(0, 1, 400), {"case": "k", "fill_depth": 0.06},
                       flush_every=1)
     print("ready", flush=True)
@@ -233,12 +234,12 @@ def test_unwritable_output_folder_is_a_clear_error(tmp_path, capsys, monkeypatch
     folder = tmp_path / "ro"
     folder.mkdir()
     # root ignores permission bits, so refuse the test file the way a read-only mount does
-    import sloshsph.output as output
+    import sloshsph.io.runfolder as runfolder
 
     def read_only(*args, **kwargs):
         raise PermissionError(errno.EROFS, os.strerror(errno.EROFS))
 
-    monkeypatch.setattr(output.tempfile, "mkstemp", read_only)
+    monkeypatch.setattr(runfolder.tempfile, "mkstemp", read_only)
     _no_traceback_exit_2(["run", "still", "--quiet", "--out", str(folder / "run")], capsys,
                          "not writable", "Read-only file system")
     assert not (folder / "run" / "summary.json").exists()

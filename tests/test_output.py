@@ -16,19 +16,13 @@ import pytest
 import xarray as xr
 
 import sloshsph
-from sloshsph import output
-from sloshsph.output import (
-    ParticleWriter,
-    ProbeWriter,
-    RunFolderExists,
-    SurfaceWriter,
-    VTKSeriesWriter,
-    prepare_run_folder,
-    setup_run_log,
-    write_summary,
-)
+from sloshsph.errors import RunFolderExists
+from sloshsph.io import files, runfolder
+from sloshsph.io.netcdf import ParticleWriter, ProbeWriter, SurfaceWriter
+from sloshsph.io.runfolder import prepare_run_folder, setup_run_log, write_summary
+from sloshsph.io.runhandle import open_run
+from sloshsph.io.vtk import VTKSeriesWriter
 from sloshsph.plots import group_probes, plot_probes
-from sloshsph.runfolder import open_run
 
 PROBE_X = np.array([0.01, 0.05, 0.95, 0.99])
 PROBE_ATTRS = {"omega": 2.47, "omega1": 2.40, "period": 2.54, "fill_depth": 0.06, "case": "C47"}
@@ -156,7 +150,7 @@ def test_killed_writer_leaves_file_readable_up_to_last_flush(tmp_path):
         f"""
         import os, signal
         import numpy as np
-        from sloshsph.output import ProbeWriter
+        from sloshsph.io.netcdf import ProbeWriter
         w = ProbeWriter({str(path)!r}, np.arange(3.0), dict(omega=1.0, omega1=1.0, period=6.0,
                         fill_depth=0.1, case="k"), flush_every=4)
         for k in range(10):   # flushes at 4 and 8; 2 records stay buffered
@@ -297,7 +291,7 @@ def test_prepare_run_folder(tmp_path):
     assert out.is_dir()
     prepare_run_folder(out, overwrite=False)  # empty folder: fine
 
-    for name in output.RUN_FILES:
+    for name in runfolder.RUN_FILES:
         (out / name).write_text("old")
     (out / "notes.md").write_text("mine")
     with VTKSeriesWriter(out / "vtk") as writer:
@@ -355,7 +349,7 @@ def test_write_summary_failure_keeps_previous(tmp_path, monkeypatch):
     def disk_full(fd):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(output.os, "fsync", disk_full)
+    monkeypatch.setattr(files.os, "fsync", disk_full)
     with pytest.raises(OSError, match="No space"):
         write_summary(path, {"status": "failed"})
     assert json.loads(path.read_text()) == {"status": "completed"}
@@ -371,7 +365,7 @@ def test_setup_run_log_twice(tmp_path):
     logger.info("two")
     setup_run_log(second)  # the next run of a sweep: the old file gets nothing more
     logger.info("three")
-    output.close_run_log()
+    runfolder.close_run_log()
     lines = first.read_text().splitlines()
     assert len(lines) == 2 and lines[0].endswith("one") and lines[1].endswith("two")
     assert lines[0][:4].isdigit() and "INFO" in lines[0]  # timestamped

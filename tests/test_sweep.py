@@ -19,9 +19,10 @@ import pytest
 import xarray as xr
 
 from sloshsph.cli import main
-from sloshsph.config import ConfigError, config_to_toml, load_config
+from sloshsph.config import config_to_toml, load_config
+from sloshsph.errors import ConfigError
+from sloshsph.io.runhandle import RunHandle
 from sloshsph.rao import RAO_DEFAULTS, parse_ratios, plot_occurrence, plot_rao, rao_sweep
-from sloshsph.runfolder import RunHandle
 from sloshsph.sweep import (_previous_state, classify_regime, load_sweep,
                             member_metrics, member_names, read_summary_csv, run_sweep)
 

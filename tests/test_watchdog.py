@@ -113,7 +113,7 @@ def test_failure_details_survive_pickling():
 
 
 def test_watchdog_keys_are_validated():
-    from sloshsph.config import ConfigError
+    from sloshsph.errors import ConfigError
 
     for key, value in [("watchdog.density_band", [1.2, 0.8]), ("watchdog.density_band", [0.0, 1.2]),
                        ("watchdog.density_band", [0.9]), ("watchdog.max_speed_over_c0", 0.0),

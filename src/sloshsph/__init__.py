@@ -17,8 +17,9 @@ _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 __version__ = "0.1.0"
 
-from .config import Config, ConfigError, load_config  # noqa: E402
-from .runfolder import RunHandle, open_run  # noqa: E402
+from .config import Config, load_config  # noqa: E402
+from .errors import ConfigError  # noqa: E402
+from .io.runhandle import RunHandle, open_run  # noqa: E402
 from .simulation import SimulationError, resume, run  # noqa: E402
 
 __all__ = ["Config", "ConfigError", "RunHandle", "SimulationError", "__version__", "load_config",

@@ -16,8 +16,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from sloshsph import __version__
-from sloshsph.config import BUILTIN_CASES, ConfigError, config_to_toml, load_config, parse_set_options
-from sloshsph.errors import OutputError, RunFolderError
+from sloshsph.config import BUILTIN_CASES, config_to_toml, load_config, parse_set_options
+from sloshsph.errors import ConfigError, OutputError, RunFolderError
 
 PROG = "sloshsph"
 

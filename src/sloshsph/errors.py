@@ -1,11 +1,54 @@
-"""Exceptions for the run folder's file system, importable without the solver.
+"""Every exception class of sloshsph, importable without the solver.
 
-The command line maps them to exit statuses (README, "Reliability"): a location that
-cannot hold a run folder is bad input (2, nothing was run); a write that fails while a
-run is going (a full disk) fails the run (1, summary.json says ``failed``).
+The command line maps them to exit statuses (README, "Reliability"): bad input (a
+configuration error, a run folder that cannot be resumed, an output location that cannot
+hold a run folder) is 2 and nothing was run; a write that fails while a run is going (a
+full disk) fails the run (1, summary.json says ``failed``).
 """
 
 from __future__ import annotations
+
+__all__ = [
+    "ConfigError",
+    "OutputError",
+    "ResumeError",
+    "RunFolderError",
+    "RunFolderExists",
+    "RunInUseError",
+]
+
+
+class ConfigError(ValueError):
+    """Bad input, reported as one line naming the dotted key (the CLI exits with status 2).
+
+    A ValueError so that pydantic wraps it when raised inside a validator; the wrapper is
+    unwrapped again when the configuration is validated (sloshsph.config.messages),
+    keeping the key.
+    """
+
+    def __init__(self, message: str, key: str | None = None):
+        self.key = key
+        self.message = message
+        super().__init__(f"{key}: {message}" if key else message)
+
+    def __reduce__(self):  # keep key and message across processes (sweeps on a cluster)
+        return (type(self), (self.message, self.key))
+
+
+class ResumeError(ConfigError):
+    """The folder given to ``--resume`` cannot be resumed (exit status 2)."""
+
+
+class RunInUseError(ResumeError):
+    """Another process holds the run folder's lock: the run is still going."""
+
+
+class RunFolderExists(FileExistsError):
+    """The output folder already holds files and ``overwrite`` was not given.
+
+    A subclass of FileExistsError so generic handlers still work, but distinct so the
+    command line can turn it into a one-line message and exit status 2.
+    """
 
 
 class _MessageOSError(OSError):

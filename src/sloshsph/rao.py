@@ -26,7 +26,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from . import theory
-from .config import ConfigError, load_config
+from .config import load_config
+from .errors import ConfigError
 from .sweep import PROBE_X, Sweep, make_sweep
 
 __all__ = ["RAO_BASE", "RAO_DEFAULTS", "RAO_RATIOS", "parse_ratios", "plot_occurrence",

@@ -35,7 +35,7 @@ from matplotlib.figure import Figure
 
 from sloshsph.analysis import period_windows, run_metrics, run_parameters
 from sloshsph.plots import group_probes, plot_snapshots
-from sloshsph.runfolder import RunHandle, open_run
+from sloshsph.io.runhandle import RunHandle, open_run
 
 __all__ = ["ExperimentError", "load_experiment", "write_report"]
 

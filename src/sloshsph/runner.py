@@ -31,18 +31,16 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .checkpoint import (CHECKPOINT, FAILED_STATE, ResumeError, RunInUseError, check_same_config,
-                         checkpoint_config, read_checkpoint, write_checkpoint, write_failed_state)
-from .errors import OutputError, RunFolderError
-from .output import (ParticleWriter, ProbeWriter, SurfaceWriter, VTKSeriesWriter,
-                     _atomic_write_text, check_writable, prepare_run_folder, setup_run_log,
-                     write_summary)
+from .config import check_same_config
+from .errors import OutputError, ResumeError, RunFolderError
+from .io.checkpoint import (CHECKPOINT, FAILED_STATE, checkpoint_config, read_checkpoint,
+                            write_checkpoint, write_failed_state)
+from .io.files import atomic_write_text
+from .io.netcdf import ParticleWriter, ProbeWriter, SurfaceWriter
+from .io.runfolder import (LOCK_FILE, check_writable, lock_run_folder, prepare_run_folder,
+                           setup_run_log, unlock_run_folder, write_summary)
+from .io.vtk import VTKSeriesWriter
 from .simulation import Simulation, SimulationError, Schedule
-
-try:
-    import fcntl
-except ImportError:  # Windows: no lock on the run folder
-    fcntl = None
 
 
 class _SingleFileOutput:
@@ -241,26 +239,6 @@ def derived_table(sim: Simulation) -> dict:
     return d
 
 
-LOCK_FILE = ".sloshsph.lock"
-
-
-def _lock(folder: Path):
-    """An exclusive lock on the run folder while a run writes it (released by the OS when
-    the process dies): a resume of a run that is still going is refused."""
-    if fcntl is None:
-        return None
-    fh = open(folder / LOCK_FILE, "a+")
-    try:
-        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        fh.close()
-        raise RunInUseError(f"run folder {folder} is in use by a running sloshsph process") from None
-    except OSError:  # a file system without locks (some NFS set-ups): run unlocked
-        fh.close()
-        return None
-    return fh
-
-
 def _outputs(folder: Path, sim: Simulation, counters: dict | None):
     cfg = sim.cfg
     d = sim.derived
@@ -284,14 +262,14 @@ def execute(cfg, out=None, overwrite: bool = False, quiet: bool = False):
 
     target = Path(out) if out is not None else Path("runs") / cfg.name
     if overwrite and (target / LOCK_FILE).is_file():
-        _unlock(_lock(target))  # RunInUseError before deleting a live run's files
+        unlock_run_folder(lock_run_folder(target))  # RunInUseError before deleting a live run's files
     folder = prepare_run_folder(target, overwrite)
-    lock = _lock(folder)
+    lock = lock_run_folder(folder)
     with _setting_up(folder, lock):
         logger = setup_run_log(folder / "log.txt")
         sim = Simulation(cfg)
         d = sim.derived
-        _atomic_write_text(folder / "config.toml", config_to_toml(cfg, derived_table(sim)))
+        atomic_write_text(folder / "config.toml", config_to_toml(cfg, derived_table(sim)))
         logger.info("sloshsph %s: case %s, %d fluid particles, dx = %.4g m, h = %.4g m, "
                     "c0 = %.4g m/s, duration %.4g s", __version__, cfg.name, sim.state.n, d.dx,
                     d.h, d.c0, d.duration)
@@ -302,11 +280,6 @@ def execute(cfg, out=None, overwrite: bool = False, quiet: bool = False):
     return _drive(folder, sim, outputs, logger, summary, quiet, 0.0, lock)
 
 
-def _unlock(lock) -> None:
-    if lock is not None:
-        lock.close()
-
-
 @contextmanager
 def _setting_up(folder: Path, lock):
     """Setting up a run folder: on any failure release the folder's lock; an OSError
@@ -314,10 +287,10 @@ def _setting_up(folder: Path, lock):
     try:
         yield
     except OSError as exc:
-        _unlock(lock)
+        unlock_run_folder(lock)
         raise OutputError(f"cannot write the run folder {folder}: {exc}", exc.errno) from exc
     except BaseException:
-        _unlock(lock)
+        unlock_run_folder(lock)
         raise
 
 
@@ -345,7 +318,7 @@ def resume_run(path, overrides=None, quiet: bool = False):
         check_writable(folder)
     except RunFolderError as e:
         raise ResumeError(str(e)) from None
-    lock = _lock(folder)
+    lock = lock_run_folder(folder)
     with _setting_up(folder, lock):
         cfg = load_config(folder, overrides)
         ckpt = read_checkpoint(folder)
@@ -371,7 +344,7 @@ def resume_run(path, overrides=None, quiet: bool = False):
                 raise ResumeError(f"{o.writer.path.name} of {folder} does not end at its "
                                   f"checkpoint's sample {k - 1} (t = {o.writer.last_time!r})")
         (folder / FAILED_STATE).unlink(missing_ok=True)  # of the failure being resumed
-        _atomic_write_text(folder / "config.toml", config_to_toml(cfg, derived_table(sim)))
+        atomic_write_text(folder / "config.toml", config_to_toml(cfg, derived_table(sim)))
         logger.info("sloshsph %s: resuming %s (was %s) from %s at t = %.6g s, step %d",
                     __version__, folder, previous.get("status", "unknown"), ckpt["path"].name,
                     sim.t, sim.steps)
@@ -390,7 +363,7 @@ def _drive(folder: Path, sim: Simulation, outputs, logger, summary: dict, quiet:
     """Advance ``sim`` to its end with outputs, progress and checkpoints; record how it
     ended in summary.json; raise SimulationError, OutputError or KeyboardInterrupt unless
     it completed."""
-    from .runfolder import open_run
+    from .io.runhandle import open_run
 
     cfg = sim.cfg
     d = sim.derived
@@ -456,7 +429,7 @@ def _drive(folder: Path, sim: Simulation, outputs, logger, summary: dict, quiet:
                 _finish_summary(folder, sim, summary, status, error, failure, checkpointer,
                                 wall_time(), logger)
     finally:
-        _unlock(lock)
+        unlock_run_folder(lock)
     if status == "failed":
         if isinstance(cause, SimulationError):
             raise cause

@@ -62,8 +62,9 @@ from typing import Any
 import numpy as np
 
 from .analysis import period_windows
-from .config import BUILTIN_CASES, EXCLUSIVE_GROUPS, Config, ConfigError, load_config
-from .runfolder import RunHandle, open_run
+from .config import BUILTIN_CASES, EXCLUSIVE_GROUPS, Config, load_config
+from .errors import ConfigError
+from .io.runhandle import RunHandle, open_run
 
 __all__ = [
     "SWEEP_KEYS",
@@ -383,7 +384,7 @@ def _submit_and_wait(client, pending, out, threads, outcome, progress, resumable
 def _run_member(cfg: Config, folder: str, resume: bool = False) -> dict[str, Any]:
     """The task: run one member into its folder, or with ``resume`` continue it from its
     checkpoint (afresh if that cannot be read); an exception becomes a 'failed' record."""
-    from .checkpoint import ResumeError, RunInUseError
+    from .errors import ResumeError, RunInUseError
     from .simulation import resume as resume_run, run
 
     try:
@@ -403,7 +404,7 @@ def _run_member(cfg: Config, folder: str, resume: bool = False) -> dict[str, Any
 
 def _can_resume(folder: Path, cfg: Config, state: str) -> bool:
     """An interrupted or killed member with a checkpoint and this member's configuration."""
-    from .checkpoint import CHECKPOINT, PREVIOUS_CHECKPOINT
+    from .io.checkpoint import CHECKPOINT, PREVIOUS_CHECKPOINT
 
     if state not in ("interrupted", "running"):
         return False

@@ -15,7 +15,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-GRAVITY = 9.81
+from .constants import GRAVITY
 
 # Leading-order half-width of the bore band in omega/omega1 per sqrt(A/L)
 # (VALIDATION.md section 4); 1.559 = 2 sqrt(6)/pi to the printed digits.

@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..constants import GRAVITY
+
 
 @dataclass(frozen=True)
 class Sway:
@@ -20,7 +22,7 @@ class Sway:
     omega: float
     phase: float = 0.0
     ramp_time: float = 0.0
-    gravity: float = 9.81
+    gravity: float = GRAVITY
 
     def _ramp(self, t: float) -> tuple[float, float, float]:
         """r, dr/dt, d2r/dt2 of the ramp."""
@@ -58,7 +60,7 @@ class Sway:
 class AtRest:
     """A tank that does not move: gravity only."""
 
-    gravity: float = 9.81
+    gravity: float = GRAVITY
 
     def displacement(self, t: float) -> float:
         return 0.0

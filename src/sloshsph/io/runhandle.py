@@ -1,8 +1,8 @@
 """Reading a run folder back: ``open_run(path)`` -> RunHandle.
 
 Post-processing (report, sweeps, notebooks) only reads run folders, never solver state,
-so this handle is the one place that knows the file names of docs/INTERFACE.md on the
-reading side.
+so this handle is the one place that knows the file names of the run folder (README, The
+run folder) on the reading side.
 """
 
 from __future__ import annotations

@@ -16,10 +16,11 @@ Together with the configuration these are all a continuation needs: the scheme r
 neighbour structure at the start of every step, so a resumed run repeats the uninterrupted
 one step for step.
 
-A checkpoint is written atomically: a temporary file in the run folder, fsync, then the
-previous ``checkpoint.npz`` is renamed ``checkpoint.prev.npz`` and the new one takes its
-name (os.replace). Whenever the process dies, at least one complete checkpoint is left, and
-:func:`read_checkpoint` falls back to the previous one if the newest cannot be read.
+A checkpoint is written atomically (sloshsph.io.files): a temporary file in the run folder,
+fsync, then the previous ``checkpoint.npz`` is renamed ``checkpoint.prev.npz`` and the new
+one takes its name (os.replace). Whenever the process dies, at least one complete
+checkpoint is left, and :func:`read_checkpoint` falls back to the previous one if the
+newest cannot be read.
 """
 
 from __future__ import annotations
@@ -27,7 +28,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 import tomllib
 import zipfile
 from datetime import datetime, timezone
@@ -36,17 +36,16 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
-from .config import Config, ConfigError, config_to_toml
+from .. import __version__
+from ..config import Config, comparable, config_to_toml
+from ..errors import ResumeError
+from .files import atomic_savez
 
 __all__ = [
     "CHECKPOINT",
     "FAILED_STATE",
     "PREVIOUS_CHECKPOINT",
-    "ResumeError",
-    "RunInUseError",
-    "comparable_config",
-    "config_difference",
+    "checkpoint_config",
     "read_checkpoint",
     "write_checkpoint",
     "write_failed_state",
@@ -59,87 +58,14 @@ FORMAT = "sloshsph-checkpoint"
 FORMAT_VERSION = 1
 ARRAYS = ("x", "y", "u", "v", "logj", "mass", "dv0")
 
-#: configuration keys a resume may change: they do not alter the computed trajectory
-#: (threads change round-off only; the watchdog only decides whether to stop)
-RESUME_FREE = ("run.threads", "checkpoint", "watchdog")
-
-
-class ResumeError(ConfigError):
-    """The folder given to ``--resume`` cannot be resumed (exit status 2)."""
-
-
-class RunInUseError(ResumeError):
-    """Another process holds the run folder's lock: the run is still going."""
-
-
-# ------------------------------------------------------------------ configuration
-
-
-def comparable_config(cfg: Config) -> dict[str, Any]:
-    """The configuration less the keys a resume may change (RESUME_FREE)."""
-    data = cfg.model_dump(mode="json")
-    for key in RESUME_FREE:
-        *tables, leaf = key.split(".")
-        node = data
-        for t in tables:
-            node = node.get(t, {})
-        node.pop(leaf, None)
-    return data
-
 
 def config_digest(cfg: Config) -> str:
-    text = json.dumps(comparable_config(cfg), sort_keys=True, separators=(",", ":"))
+    """sha256 of what a resume must not change (sloshsph.config.compare, RESUME_FREE)."""
+    text = json.dumps(comparable(cfg), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def config_difference(a: Any, b: Any, prefix: str = "") -> tuple[str, Any, Any] | None:
-    """The first dotted key whose value differs between two nested dicts (or None)."""
-    if isinstance(a, dict) and isinstance(b, dict):
-        for key in list(a) + [k for k in b if k not in a]:
-            found = config_difference(a.get(key), b.get(key), f"{prefix}{key}.")
-            if found is not None:
-                return found
-        return None
-    return None if a == b else (prefix.rstrip("."), a, b)
-
-
-def check_same_config(saved: Config, now: Config, where: str) -> None:
-    """ConfigError naming the first key of ``now`` that differs from ``saved``."""
-    diff = config_difference(comparable_config(saved), comparable_config(now))
-    if diff is not None:
-        key, was, is_ = diff
-        raise ConfigError(
-            f"differs from the configuration {where} was run with ({was!r} then, {is_!r} now); "
-            f"a resume may change only {', '.join(RESUME_FREE)}", key=key)
-
-
 # ------------------------------------------------------------------ writing
-
-
-def _atomic_savez(path: Path, arrays: dict[str, np.ndarray], rotate_to: Path | None = None) -> None:
-    """np.savez into a temporary file beside ``path``, fsync, then os.replace; with
-    ``rotate_to`` the existing ``path`` is first renamed to it (the previous one kept)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        if rotate_to is not None and path.exists():
-            os.replace(path, rotate_to)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    try:
-        dfd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    except OSError:
-        pass
 
 
 def write_checkpoint(folder: str | os.PathLike, sim, counters: dict[str, int],
@@ -155,7 +81,7 @@ def write_checkpoint(folder: str | os.PathLike, sim, counters: dict[str, int],
                 config=config_to_toml(sim.cfg), config_sha256=config_digest(sim.cfg))
     arrays = {k: np.asarray(v, dtype=np.float64) for k, v in snap["arrays"].items()}
     path = folder / CHECKPOINT
-    _atomic_savez(path, {"meta": np.array(json.dumps(meta)), **arrays},
+    atomic_savez(path, {"meta": np.array(json.dumps(meta)), **arrays},
                   rotate_to=folder / PREVIOUS_CHECKPOINT)
     return path
 
@@ -181,7 +107,7 @@ def write_failed_state(folder: str | os.PathLike, sim, error) -> Path:
                 steps_failed=sim.steps, **{f"failure_{k}": v for k, v in details.items()},
                 config=config_to_toml(sim.cfg))
     path = folder / FAILED_STATE
-    _atomic_savez(path, {"meta": np.array(json.dumps(meta)), **arrays})
+    atomic_savez(path, {"meta": np.array(json.dumps(meta)), **arrays})
     return path
 
 

@@ -1,0 +1,81 @@
+"""Quantities derived from a configuration: frequencies, spacing, sound speed, duration.
+
+The physics reads these, not the raw keys, so each is computed in one place; the first
+natural frequency comes from sloshsph.theory (the one dispersion relation).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+from typing import TYPE_CHECKING
+
+from ..theory import natural_frequency
+
+if TYPE_CHECKING:  # only for annotations: the schema imports this module
+    from .schema import Config
+
+__all__ = ["DERIVED_DOCS", "Derived", "derive", "fill_depth"]
+
+
+@dataclass(frozen=True)
+class Derived:
+    """Quantities derived from a Config, all SI; the physics reads these, not raw keys."""
+
+    fill_depth: float = field(metadata={"doc": "m, H: tank.fill_depth or the tallest block top"})
+    omega1: float = field(metadata={"doc": "rad/s, first natural frequency sqrt(g k1 tanh(k1 H)), k1 = pi/L"})
+    omega: float = field(metadata={"doc": "rad/s, forcing frequency (0 without motion)"})
+    period: float = field(metadata={"doc": "s, 2 pi/omega when swaying, else 2 pi/omega1"})
+    frequency_ratio: float = field(metadata={"doc": "1, omega/omega1 (0 without motion)"})
+    dx: float = field(metadata={"doc": "m, particle spacing"})
+    h: float = field(metadata={"doc": "m, smoothing length smoothing_ratio*dx"})
+    support: float = field(metadata={"doc": "m, kernel support radius (3h gaussian, 2h wendland)"})
+    c0: float = field(metadata={"doc": "m/s, artificial sound speed"})
+    nu: float = field(metadata={"doc": "m^2/s, equivalent kinematic viscosity alpha h c0/8"})
+    reynolds: float = field(metadata={"doc": "1, sqrt(g H) H/nu"})
+    duration: float = field(metadata={"doc": "s, simulated time"})
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+DERIVED_DOCS = {f.name: f.metadata["doc"] for f in fields(Derived)}
+
+
+def fill_depth(cfg: Config) -> float:
+    """m, H: tank.fill_depth, or the top of the tallest block."""
+    if cfg.tank.blocks is not None:
+        return max(b.y[1] for b in cfg.tank.blocks)
+    return cfg.tank.fill_depth  # type: ignore[return-value]  # validated: one of the two is set
+
+
+def derive(cfg: Config) -> Derived:
+    """The Derived values of a validated configuration (``Config.derived()``)."""
+    g, length = cfg.fluid.gravity, cfg.tank.length
+    depth = fill_depth(cfg)
+    omega1 = float(natural_frequency(1, length, depth, g))  # the one dispersion relation
+    m = cfg.motion
+    swaying = m.kind == "sway"
+    if not swaying:
+        omega = 0.0
+    elif m.omega is not None:
+        omega = m.omega
+    elif m.period is not None:
+        omega = 2 * math.pi / m.period
+    else:
+        omega = m.frequency_ratio * omega1  # type: ignore[operator]
+    period = 2 * math.pi / (omega if swaying else omega1)
+    n = cfg.numerics
+    dx = n.dx if n.dx is not None else depth / n.particles_per_depth  # type: ignore[operator]
+    h = n.smoothing_ratio * dx
+    support = (3.0 if n.kernel == "gaussian" else 2.0) * h
+    c0 = n.sound_speed_factor * (2 * math.sqrt(g * depth) + (m.amplitude * omega if swaying else 0.0))
+    nu = n.viscosity_alpha * h * c0 / 8
+    reynolds = math.sqrt(g * depth) * depth / nu if nu > 0 else math.inf
+    duration = cfg.run.duration if cfg.run.duration is not None else cfg.run.periods * period  # type: ignore[operator]
+    return Derived(
+        fill_depth=depth, omega1=omega1, omega=omega, period=period,
+        frequency_ratio=omega / omega1, dx=dx, h=h, support=support, c0=c0, nu=nu,
+        reynolds=reynolds, duration=duration,
+    )
+

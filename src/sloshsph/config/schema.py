@@ -1,0 +1,348 @@
+"""The configuration's schema: pydantic sections, their keys, defaults and checks.
+
+Every key has a default, a unit in its description (README, Configuration, lists them)
+and bounds; a Config is frozen once validated, because it is what was run. Validation
+happens once, on the merged layers (:func:`validate`), and its errors name the dotted key.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any, ClassVar, Literal, Union, get_args, get_origin
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from ..constants import GRAVITY
+from ..errors import ConfigError
+from .derived import Derived, derive, fill_depth
+from .layers import EXCLUSIVE_GROUPS, alternatives_message, apply_overrides
+from .messages import from_validation_error
+
+__all__ = ["INTEGRATORS", "SCHEMES", "Config", "validate"]
+
+# lead replaces with the registries at merge
+SCHEMES: tuple[str, ...] = ("csph",)
+INTEGRATORS: tuple[str, ...] = ("rk4",)
+
+
+def _registered(what: str, name: str, registered: Sequence[str]) -> str:
+    """``name`` if it is registered; the ValueError names the registered ones."""
+    if name not in registered:
+        raise ValueError(f"unknown {what} {name!r}; registered: {', '.join(registered)}")
+    return name
+
+
+_MODEL_CONFIG = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
+"""Unknown keys are errors; a config never changes after validation (it is what was run).
+Strict types: TOML says what type a value is, so ``length = true``, ``length = "1.5"`` or
+``vtk = 1`` are wrong types, not values to convert (an integer is still a float)."""
+
+
+class _Section(BaseModel):
+    model_config = _MODEL_CONFIG
+    _section: ClassVar[str] = ""  # this model's table name, for its EXCLUSIVE_GROUPS
+
+    @model_validator(mode="before")
+    @classmethod
+    def _choose_alternatives(cls, data: Any) -> Any:
+        """Within each group the given member wins; the default member applies if none is."""
+        if not isinstance(data, Mapping):
+            return data  # a type error, reported by pydantic
+        data = dict(data)
+        for name, value in data.items():  # numpy values from Python callers: plain types
+            if type(value).__module__ == "numpy" and hasattr(value, "tolist"):
+                data[name] = value.tolist()
+        for name, info in cls.model_fields.items():  # TOML arrays are lists; strict wants tuples
+            if isinstance(data.get(name), list) and _is_tuple(info.annotation):
+                data[name] = tuple(data[name])
+        for group in EXCLUSIVE_GROUPS:
+            section, _ = group[0].split(".")
+            if section != cls._section:
+                continue
+            names = [k.split(".")[1] for k in group]
+            given = [n for n in names if data.get(n) is not None]
+            if len(given) > 1:
+                raise ConfigError(alternatives_message(group, given, ""), key=f"{section}.{given[0]}")
+            for n in names:
+                if given and n not in given:
+                    data[n] = None
+                elif not given:
+                    data.pop(n, None)  # explicit None everywhere: fall back to the default
+        return data
+
+
+def _is_tuple(annotation: Any) -> bool:
+    if get_origin(annotation) is tuple:
+        return True
+    return get_origin(annotation) is Union and any(_is_tuple(a) for a in get_args(annotation))
+
+
+class Block(_Section):
+    """A rectangle of fluid at rest, in tank axes (x from the left wall, y up)."""
+
+    x: tuple[float, float] = Field(description="m, [x0, x1] horizontal extent")
+    y: tuple[float, float] = Field(description="m, [y0, y1] vertical extent")
+
+
+class TankConfig(_Section):
+    """Rectangular tank and the fluid it holds at t = 0."""
+
+    _section: ClassVar[str] = "tank"
+
+    length: float = Field(1.0, gt=0, description="m, tank length L (x from the left wall)")
+    height: float = Field(0.5, gt=0, description="m, wall height")
+    fill_depth: float | None = Field(
+        0.06, gt=0, description="m, still-water depth H over the whole length (or give blocks)"
+    )
+    blocks: list[Block] | None = Field(
+        None, description="m, fluid rectangles [{x=[x0,x1], y=[y0,y1]}] instead of fill_depth"
+    )
+
+    @model_validator(mode="after")
+    def _fluid_inside_tank(self) -> TankConfig:
+        if self.fill_depth is None and self.blocks is None:
+            raise ConfigError("give tank.fill_depth or tank.blocks", key="tank.fill_depth")
+        if self.fill_depth is not None and self.fill_depth >= self.height:
+            raise ConfigError(
+                f"{self.fill_depth} m is not below the wall height tank.height = {self.height} m",
+                key="tank.fill_depth",
+            )
+        if self.blocks is not None:
+            if not self.blocks:
+                raise ConfigError("needs at least one block", key="tank.blocks")
+            for i, b in enumerate(self.blocks):
+                (x0, x1), (y0, y1) = b.x, b.y
+                if not (x0 < x1 and y0 < y1):
+                    raise ConfigError(f"block {i} is empty (need x0 < x1 and y0 < y1)", key="tank.blocks")
+                if x0 < 0 or x1 > self.length or y0 < 0 or y1 >= self.height:
+                    raise ConfigError(
+                        f"block {i} (x = {list(b.x)}, y = {list(b.y)}) is not inside the tank "
+                        f"(0 <= x <= {self.length}, 0 <= y < {self.height})",
+                        key="tank.blocks",
+                    )
+        return self
+
+
+class FluidConfig(_Section):
+    """Fluid properties; the liquid is weakly compressible (sound speed from numerics)."""
+
+    density: float = Field(1000.0, gt=0, description="kg/m^3, reference density rho0")
+    gravity: float = Field(GRAVITY, gt=0, description="m/s^2, gravitational acceleration g")
+
+
+class MotionConfig(_Section):
+    """Sway of the tank, x_T = A sin(omega t + phase); omega from exactly one of three keys."""
+
+    _section: ClassVar[str] = "motion"
+
+    kind: Literal["none", "sway"] = Field("sway", description='"none" (tank at rest) or "sway" (horizontal)')
+    amplitude: float = Field(0.03, ge=0, description="m, sway amplitude A")
+    frequency_ratio: float | None = Field(
+        1.0, gt=0, description="1, omega/omega1 (default; or give omega or period)"
+    )
+    omega: float | None = Field(None, gt=0, description="rad/s, forcing angular frequency")
+    period: float | None = Field(None, gt=0, description="s, forcing period 2 pi/omega")
+    phase: float = Field(0.0, description="rad, phase of the sway at t = 0")
+    start: Literal["rest_in_lab", "rest_in_tank"] = Field(
+        "rest_in_lab",
+        description='"rest_in_lab" (fluid velocity -A omega cos(phase) in tank axes) or "rest_in_tank"',
+    )
+    ramp_periods: float = Field(0.0, ge=0, description="periods, smooth amplitude ramp (0 = none)")
+
+
+class InitialConfig(_Section):
+    """Initial free surface (fluid at rest); a standing wave for free-decay tests."""
+
+    standing_wave_amplitude: float = Field(
+        0.0, description="m, a in the initial surface H + a cos(pi x/L) (0 = flat)"
+    )
+
+
+class NumericsConfig(_Section):
+    """Discretisation of the corrected SPH scheme (docs/method.md)."""
+
+    _section: ClassVar[str] = "numerics"
+
+    scheme: str = Field("csph", description="the paper's corrected SPH (only choice for now)")
+    integrator: str = Field("rk4", description="time integrator (registered: rk4)")
+    kernel: Literal["gaussian", "wendland"] = Field(
+        "gaussian", description='"gaussian" (support 3h) or "wendland" (support 2h)'
+    )
+    particles_per_depth: int | None = Field(
+        20, ge=4, description="1, particles across the fill depth, dx = H/particles_per_depth (or give dx)"
+    )
+    dx: float | None = Field(None, gt=0, description="m, particle spacing")
+    smoothing_ratio: float = Field(1.33, ge=1.0, le=3.0, description="1, h/dx")
+    sound_speed_factor: float = Field(
+        10.0, ge=1, description="1, c0 = factor*(2 sqrt(g H) + A omega)"
+    )
+    courant: float = Field(0.5, gt=0, le=2.8, description="1, time step dt = courant*h/c0 (RK4 limit 2.8)")
+    viscosity_alpha: float = Field(0.02, ge=0, description="1, artificial viscosity alpha, nu = alpha h c0/8")
+    mls_condition_max: float = Field(
+        4.0, ge=1, description="1, MLS correction used only where the moment matrix condition number is below this"
+    )
+    filter: Literal["mls", "delta", "none"] = Field(
+        "delta", description='"mls" density re-initialisation (METHOD.md section 6, option 1), "delta" diffusion term (option 3, M10) or "none"'
+    )
+    pressure_gradient: Literal["mls", "symmetric"] = Field(
+        "symmetric", description='set A momentum: "mls" corrected gradient (M7) or "symmetric" set B sum (M6) for every particle'
+    )
+    delta: float = Field(0.1, ge=0, le=1, description='1, delta-SPH coefficient of the "delta" filter (M10)')
+    filter_interval: int = Field(1, ge=1, description="steps; with filter = \"mls\": re-initialise density every this many steps (1: the paper's 'at each time step')")
+    filter_condition_max: float = Field(
+        20.0, ge=1, description="1, the density filter (mls) and the delta gradient use MLS up to this condition number, Shepard/no correction beyond (the surface layer has about 6)"
+    )
+
+    @field_validator("scheme")
+    @classmethod
+    def _registered_scheme(cls, name: str) -> str:
+        return _registered("scheme", name, SCHEMES)
+
+    @field_validator("integrator")
+    @classmethod
+    def _registered_integrator(cls, name: str) -> str:
+        return _registered("integrator", name, INTEGRATORS)
+
+
+class RunConfig(_Section):
+    """How long to run, and on how many cores."""
+
+    _section: ClassVar[str] = "run"
+
+    periods: float | None = Field(20.0, gt=0, description="periods of the forcing (default; or give duration)")
+    duration: float | None = Field(None, gt=0, description="s, simulated time")
+    threads: int = Field(0, ge=0, description="threads for the compiled kernels (0 = all cores)")
+
+
+class ProbesConfig(_Section):
+    """Wave probes: free-surface elevation at fixed x in tank axes."""
+
+    x: tuple[float, ...] = Field((0.01, 0.05, 0.95, 0.99), min_length=1, description="m from the left wall")
+    interval: float = Field(0.005, gt=0, description="s between probe samples")
+
+
+class OutputConfig(_Section):
+    """What the run folder receives, and how often."""
+
+    snapshot_interval: float = Field(0.05, ge=0, description="s between particle snapshots (0 = none)")
+    surface_interval: float = Field(0.01, ge=0, description="s between free-surface profiles eta(x) (0 = none)")
+    surface_spacing: float | None = Field(
+        None, gt=0, description="m, spacing of the eta(x) grid (default 2 dx)"
+    )
+    vtk: bool = Field(False, description="also write ParaView files")
+
+
+class CheckpointConfig(_Section):
+    """When the run folder receives checkpoint.npz, the state a run resumes from
+    (``sloshsph run --resume RUN``). A checkpoint is also written when a run is
+    interrupted (SIGINT, SIGTERM) and when it ends."""
+
+    interval: float = Field(0.0, ge=0, description="s of simulated time between checkpoints (0 = none by simulated time)")
+    wall_interval: float = Field(60.0, ge=0, description="s of wall-clock time between checkpoints (0 = none by wall time)")
+
+
+class WatchdogConfig(_Section):
+    """Limits that stop a run going unstable, with a message naming the cause, the time and
+    the particle, and the state saved to failed_state.npz. The defaults never stop the
+    built-in cases (measured: README, Reliability)."""
+
+    density_band: tuple[float, float] = Field(
+        (0.8, 1.2), description="1, stop when a particle's density leaves [lo, hi] times rho0"
+    )
+    max_speed_over_c0: float = Field(
+        0.5, gt=0, description="1, stop when max|u|/c0 exceeds this (the run log warns above 0.1)"
+    )
+    outside_distance: float = Field(
+        0.0, ge=0, description="m, stop when a particle is farther than this outside the tank after the wall safety net's mirror"
+    )
+    reflected_fraction: float = Field(
+        0.1, gt=0, le=1, description="1, stop when the safety net mirrors back more than this fraction of the particles in one step (1 = never)"
+    )
+    dt_min_ratio: float = Field(
+        1e-3, gt=0, lt=1, description="1, stop when the time step falls below this fraction of the acoustic step courant*h/c0"
+    )
+
+    @model_validator(mode="after")
+    def _band_contains_one(self) -> WatchdogConfig:
+        lo, hi = self.density_band
+        if not 0.0 < lo < 1.0 < hi:
+            raise ConfigError(f"[{lo}, {hi}] must satisfy 0 < lo < 1 < hi (times rho0)",
+                              key="watchdog.density_band")
+        return self
+
+
+class Config(_Section):
+    """A complete, validated run configuration (README, Configuration, for the TOML form)."""
+
+    name: str = Field("custom", min_length=1, description="case name; default run folder runs/<name>")
+    description: str = Field("", description="free text, e.g. the case's source")
+    tank: TankConfig = Field(default_factory=TankConfig, description="tank geometry and initial fluid")
+    fluid: FluidConfig = Field(default_factory=FluidConfig, description="fluid properties")
+    motion: MotionConfig = Field(default_factory=MotionConfig, description="tank motion")
+    initial: InitialConfig = Field(default_factory=InitialConfig, description="initial free surface")
+    numerics: NumericsConfig = Field(default_factory=NumericsConfig, description="discretisation")
+    run: RunConfig = Field(default_factory=RunConfig, description="run length and threads")
+    probes: ProbesConfig = Field(default_factory=ProbesConfig, description="wave probes")
+    output: OutputConfig = Field(default_factory=OutputConfig, description="run folder contents")
+    checkpoint: CheckpointConfig = Field(default_factory=CheckpointConfig, description="checkpoints for resuming")
+    watchdog: WatchdogConfig = Field(default_factory=WatchdogConfig, description="limits that stop an unstable run")
+
+    @field_validator("name")
+    @classmethod
+    def _name_is_a_folder_name(cls, name: str) -> str:
+        # the name becomes a folder (runs/<name>): keep it one path component
+        if "/" in name or "\\" in name or name in (".", ".."):
+            raise ValueError(f"{name!r} must be usable as a folder name (no '/' or '\\')")
+        return name
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Config:
+        """Checks that need more than one section."""
+        for group in EXCLUSIVE_GROUPS:  # sections built with explicit None or both members
+            given = [k for k in group if _get_attr(self, k) is not None]
+            if len(given) > 1:
+                raise ConfigError(alternatives_message(group, given, ""), key=given[0])
+            if not given:
+                raise ConfigError(f"give one of {', '.join(group)}", key=group[0])
+        length = self.tank.length
+        for xp in self.probes.x:
+            if not 0.0 <= xp <= length:
+                raise ConfigError(f"probe at x = {xp} m is outside the tank [0, {length}] m", key="probes.x")
+        depth = fill_depth(self)
+        a = self.initial.standing_wave_amplitude
+        if a != 0.0:
+            if self.tank.blocks is not None:
+                raise ConfigError("needs tank.fill_depth (it shapes the surface over the whole length), "
+                                  "not tank.blocks", key="initial.standing_wave_amplitude")
+            if abs(a) >= depth:
+                raise ConfigError(f"|{a}| m must be below the fill depth {depth} m (the trough would "
+                                  "reach the floor)", key="initial.standing_wave_amplitude")
+            if depth + abs(a) >= self.tank.height:
+                raise ConfigError(f"the crest {depth} + {abs(a)} m reaches the wall height "
+                                  f"{self.tank.height} m", key="initial.standing_wave_amplitude")
+        if self.numerics.dx is not None and self.numerics.dx > depth / 4:
+            raise ConfigError(f"{self.numerics.dx} m gives fewer than 4 particles across the fill "
+                              f"depth {depth} m", key="numerics.dx")
+        return self
+
+    def derived(self) -> Derived:
+        """Quantities computed from the configuration (SI), as saved in ``[derived]``."""
+        return derive(self)
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> Config:
+        """A new Config with dotted-key overrides applied as one layer (see :func:`apply_overrides`)."""
+        return validate(apply_overrides(self.model_dump(exclude_none=True), overrides))
+
+
+def _get_attr(obj: Any, dotted: str) -> Any:
+    for part in dotted.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
+def validate(data: Mapping[str, Any]) -> Config:
+    """The Config of a merged layer dict; ConfigError naming the key if it is not valid."""
+    try:
+        return Config.model_validate(data)
+    except ValidationError as e:
+        raise from_validation_error(e, Config) from None
