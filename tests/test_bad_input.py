@@ -3,7 +3,7 @@ of range, contradictions and broken syntax each give one message naming the key 
 line) and exit status 2, never a traceback; generated valid files are accepted.
 
 The keys and their bounds are read from the configuration models, so a key added to
-config.py is fuzzed without touching this file. Validation only (``sloshsph show``), apart
+config/schema.py is fuzzed without touching this file. Validation only (``sloshsph show``), apart
 from one tiny run at the end.
 """
 
@@ -351,6 +351,19 @@ def test_empty_probe_list_is_rejected_at_validation(tmp_path, capsys):
     status, captured, _ = _show(tmp_path, "[probes]\nx = []\n", capsys)
     err = _one_message(status, captured)
     assert _key_in(err, "probes.x") and "at least 1" in err
+
+
+@pytest.mark.parametrize("key, name, registered", [
+    ("numerics.integrator", "euler", "rk4"),
+    ("numerics.scheme", "wcsph", "csph"),
+])
+def test_run_with_an_unregistered_name_exits_2_listing_the_registered(tmp_path, capsys, key,
+                                                                     name, registered):
+    status = main(["run", "C47", "--out", str(tmp_path / "run"), "--quiet",
+                   "--set", f'{key}="{name}"'])
+    err = _one_message(status, capsys.readouterr(), f"registered: {registered}", repr(name))
+    assert _key_in(err, key)
+    assert not (tmp_path / "run").exists()  # refused before anything was written
 
 
 # ------------------------------------------------------------------ and a tiny run

@@ -334,6 +334,24 @@ def test_impossible_values_are_named(overrides, key):
     assert str(err.value).startswith(f"{key}: ")
 
 
+@pytest.mark.parametrize("key, name, registered", [
+    ("numerics.scheme", "wcsph", "csph"),
+    ("numerics.integrator", "euler", "rk4"),
+])
+def test_unregistered_scheme_or_integrator_lists_the_registered_ones(key, name, registered):
+    with pytest.raises(ConfigError) as err:
+        load_config("C47", {key: name})
+    assert err.value.key == key
+    what = key.split(".")[1]
+    assert err.value.message == f"unknown {what} {name!r}; registered: {registered}"
+
+
+def test_integrator_defaults_to_rk4_and_is_written():
+    cfg = load_config("C47")
+    assert cfg.numerics.integrator == "rk4" and cfg.numerics.scheme == "csph"
+    assert 'integrator = "rk4"' in config_to_toml(cfg)
+
+
 def test_boundary_values_are_allowed():
     cfg = load_config("C47", {
         "numerics.courant": 2.8, "numerics.smoothing_ratio": 1.0, "numerics.particles_per_depth": 4,
