@@ -262,7 +262,8 @@ def execute(cfg, out=None, overwrite: bool = False, quiet: bool = False):
 
     target = Path(out) if out is not None else Path("runs") / cfg.name
     if overwrite and (target / LOCK_FILE).is_file():
-        unlock_run_folder(lock_run_folder(target))  # RunInUseError before deleting a live run's files
+        # RunInUseError before deleting a live run's files
+        unlock_run_folder(lock_run_folder(target))
     folder = prepare_run_folder(target, overwrite)
     lock = lock_run_folder(folder)
     with _setting_up(folder, lock):

@@ -26,9 +26,9 @@ class ProbeWriter(RecordWriter):
     """probes.nc: wave-probe elevations ``eta(probe_x, time)`` and ``tank_x(time)``.
 
     ``attrs`` must name the quantities needed to read the probes without the config
-    (INTERFACE.md): omega, omega1, period, fill_depth, case. A None value among the
-    numbers is written as NaN (e.g. no forcing frequency for still water), a None case
-    as "".
+    (README, The run folder): omega, omega1, period, fill_depth, case. A None value among
+    the numbers is written as NaN (e.g. no forcing frequency for still water), a None
+    case as "".
     """
 
     title = "sloshsph wave probes"
