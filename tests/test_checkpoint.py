@@ -18,12 +18,13 @@ import pytest
 import xarray as xr
 
 import sloshsph
-from sloshsph.checkpoint import (CHECKPOINT, PREVIOUS_CHECKPOINT, ResumeError, checkpoint_config,
-                                 read_checkpoint, write_checkpoint)
 from sloshsph.cli import main
 from sloshsph.config import config_to_toml, load_config
-from sloshsph.output import write_summary
 from sloshsph.driver import Simulation
+from sloshsph.errors import ResumeError
+from sloshsph.io.checkpoint import (CHECKPOINT, PREVIOUS_CHECKPOINT, checkpoint_config,
+                                    read_checkpoint, write_checkpoint)
+from sloshsph.io.runfolder import write_summary
 
 # C47 at 4 particles per depth (268 particles), one thread so that round-off is the same in
 # every run; probes every 0.5 ms so that the probe writer's own 200-record flushes (every

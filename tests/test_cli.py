@@ -1,6 +1,6 @@
 """Command line: exit statuses, messages without tracebacks, ``show`` output that reloads.
 
-The solver is replaced by a fake ``sloshsph.simulation`` module, so these tests check the
+The solver is replaced by a fake ``sloshsph.driver.run``, so these tests check the
 command's contract (arguments, defaults, error mapping) in milliseconds.
 """
 

@@ -16,13 +16,13 @@ import pytest
 from sloshsph.config import (
     BUILTIN_CASES,
     Config,
-    ConfigError,
     Derived,
     builtin_case_path,
     config_to_toml,
     load_config,
     parse_set_options,
 )
+from sloshsph.errors import ConfigError
 
 # ------------------------------------------------------------------ built-in cases
 
@@ -332,6 +332,24 @@ def test_impossible_values_are_named(overrides, key):
         load_config("C47", overrides)
     assert err.value.key == key, str(err.value)
     assert str(err.value).startswith(f"{key}: ")
+
+
+@pytest.mark.parametrize("key, name, registered", [
+    ("numerics.scheme", "wcsph", "csph"),
+    ("numerics.integrator", "euler", "rk4"),
+])
+def test_unregistered_scheme_or_integrator_lists_the_registered_ones(key, name, registered):
+    with pytest.raises(ConfigError) as err:
+        load_config("C47", {key: name})
+    assert err.value.key == key
+    what = key.split(".")[1]
+    assert err.value.message == f"unknown {what} {name!r}; registered: {registered}"
+
+
+def test_integrator_defaults_to_rk4_and_is_written():
+    cfg = load_config("C47")
+    assert cfg.numerics.integrator == "rk4" and cfg.numerics.scheme == "csph"
+    assert 'integrator = "rk4"' in config_to_toml(cfg)
 
 
 def test_boundary_values_are_allowed():

@@ -16,8 +16,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from sloshsph import __version__
-from sloshsph.config import BUILTIN_CASES, ConfigError, config_to_toml, load_config, parse_set_options
-from sloshsph.errors import OutputError, RunFolderError
+from sloshsph.config import BUILTIN_CASES, config_to_toml, load_config, parse_set_options
+from sloshsph.errors import ConfigError, OutputError, RunFolderError
 
 PROG = "sloshsph"
 
@@ -56,7 +56,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     try:
         handle = run(cfg, out, overwrite=args.overwrite, quiet=args.quiet)
-    except FileExistsError:  # sloshsph.output.RunFolderExists
+    except FileExistsError:  # sloshsph.errors.RunFolderExists
         return _refuse_existing(out)
     except SimulationError as e:
         _error(f"run failed: {e} (run folder: {out})")

@@ -7,7 +7,7 @@ import math
 import time
 from pathlib import Path
 
-from ..checkpoint import write_checkpoint
+from ..io.checkpoint import write_checkpoint
 from .signals import Stopped, StopRequest
 
 

@@ -25,22 +25,19 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from .. import __version__
-from ..checkpoint import (CHECKPOINT, FAILED_STATE, ResumeError, RunInUseError, check_same_config,
-                          checkpoint_config, read_checkpoint, write_failed_state)
-from ..config import config_to_toml, load_config
-from ..errors import OutputError, RunFolderError, SimulationError
-from ..output import _atomic_write_text, check_writable, prepare_run_folder, setup_run_log, write_summary
-from ..runfolder import open_run
+from ..config import check_same_config, config_to_toml, load_config
+from ..errors import OutputError, ResumeError, RunFolderError, SimulationError
+from ..io.checkpoint import (CHECKPOINT, FAILED_STATE, checkpoint_config, read_checkpoint,
+                             write_failed_state)
+from ..io.files import atomic_write_text
+from ..io.runfolder import (LOCK_FILE, check_writable, lock_run_folder, prepare_run_folder,
+                            setup_run_log, unlock_run_folder, write_summary)
+from ..io.runhandle import open_run
 from .checkpointer import Checkpointer
 from .progress import Progress
 from .samplers import make_outputs
 from .signals import Stopped, StopRequest, stop_signals
 from .simulation import Simulation
-
-try:
-    import fcntl
-except ImportError:  # Windows: no lock on the run folder
-    fcntl = None
 
 
 def derived_table(sim) -> dict:
@@ -50,38 +47,19 @@ def derived_table(sim) -> dict:
     return d
 
 
-LOCK_FILE = ".sloshsph.lock"
-
-
-def _lock(folder: Path):
-    """An exclusive lock on the run folder while a run writes it (released by the OS when
-    the process dies): a resume of a run that is still going is refused."""
-    if fcntl is None:
-        return None
-    fh = open(folder / LOCK_FILE, "a+")
-    try:
-        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        fh.close()
-        raise RunInUseError(f"run folder {folder} is in use by a running sloshsph process") from None
-    except OSError:  # a file system without locks (some NFS set-ups): run unlocked
-        fh.close()
-        return None
-    return fh
-
-
 def run(cfg, out=None, overwrite: bool = False, quiet: bool = False):
     """Run ``cfg`` into the folder ``out`` (default runs/<name>); returns a RunHandle."""
     target = Path(out) if out is not None else Path("runs") / cfg.name
     if overwrite and (target / LOCK_FILE).is_file():
-        _unlock(_lock(target))  # RunInUseError before deleting a live run's files
+        # RunInUseError before deleting a live run's files
+        unlock_run_folder(lock_run_folder(target))
     folder = prepare_run_folder(target, overwrite)
-    lock = _lock(folder)
+    lock = lock_run_folder(folder)
     with _setting_up(folder, lock):
         logger = setup_run_log(folder / "log.txt")
         sim = Simulation.from_config(cfg)
         d = sim.derived
-        _atomic_write_text(folder / "config.toml", config_to_toml(cfg, derived_table(sim)))
+        atomic_write_text(folder / "config.toml", config_to_toml(cfg, derived_table(sim)))
         logger.info("sloshsph %s: case %s, %d fluid particles, dx = %.4g m, h = %.4g m, "
                     "c0 = %.4g m/s, duration %.4g s", __version__, cfg.name, sim.state.n, d.dx,
                     d.h, d.c0, d.duration)
@@ -92,11 +70,6 @@ def run(cfg, out=None, overwrite: bool = False, quiet: bool = False):
     return _drive(folder, sim, outputs, logger, summary, quiet, 0.0, lock)
 
 
-def _unlock(lock) -> None:
-    if lock is not None:
-        lock.close()
-
-
 @contextmanager
 def _setting_up(folder: Path, lock):
     """Setting up a run folder: on any failure release the folder's lock; an OSError
@@ -104,10 +77,10 @@ def _setting_up(folder: Path, lock):
     try:
         yield
     except OSError as exc:
-        _unlock(lock)
+        unlock_run_folder(lock)
         raise OutputError(f"cannot write the run folder {folder}: {exc}", exc.errno) from exc
     except BaseException:
-        _unlock(lock)
+        unlock_run_folder(lock)
         raise
 
 
@@ -133,7 +106,7 @@ def resume(path, overrides=None, quiet: bool = False):
         check_writable(folder)
     except RunFolderError as e:
         raise ResumeError(str(e)) from None
-    lock = _lock(folder)
+    lock = lock_run_folder(folder)
     with _setting_up(folder, lock):
         cfg = load_config(folder, overrides)
         ckpt = read_checkpoint(folder)
@@ -159,7 +132,7 @@ def resume(path, overrides=None, quiet: bool = False):
                 raise ResumeError(f"{o.writer.path.name} of {folder} does not end at its "
                                   f"checkpoint's sample {k - 1} (t = {o.writer.last_time!r})")
         (folder / FAILED_STATE).unlink(missing_ok=True)  # of the failure being resumed
-        _atomic_write_text(folder / "config.toml", config_to_toml(cfg, derived_table(sim)))
+        atomic_write_text(folder / "config.toml", config_to_toml(cfg, derived_table(sim)))
         logger.info("sloshsph %s: resuming %s (was %s) from %s at t = %.6g s, step %d",
                     __version__, folder, previous.get("status", "unknown"), ckpt["path"].name,
                     sim.t, sim.steps)
@@ -244,7 +217,7 @@ def _drive(folder: Path, sim, outputs, logger, summary: dict, quiet: bool,
                 _finish_summary(folder, sim, summary, status, error, failure, checkpointer,
                                 wall_time(), logger)
     finally:
-        _unlock(lock)
+        unlock_run_folder(lock)
     if status == "failed":
         if isinstance(cause, SimulationError):
             raise cause

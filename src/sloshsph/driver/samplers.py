@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..output import ParticleWriter, ProbeWriter, SurfaceWriter, VTKSeriesWriter
+from ..io.netcdf import ParticleWriter, ProbeWriter, SurfaceWriter
+from ..io.vtk import VTKSeriesWriter
 from .schedule import Schedule
 
 
