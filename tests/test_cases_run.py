@@ -59,7 +59,7 @@ def test_run_folder_contents(tmp_path):
     # the saved configuration reruns as it is
     again = sloshsph.load_config(out / "config.toml")
     assert again.derived() == cfg.derived()
-    from sloshsph.plots import plot_snapshots
+    from sloshsph.report.plots import plot_snapshots
 
     png = plot_snapshots(out / "particles.nc", tmp_path / "snap.png")
     assert png.stat().st_size > 5000

@@ -27,7 +27,7 @@ from sloshsph.output import (
     setup_run_log,
     write_summary,
 )
-from sloshsph.plots import group_probes, plot_probes
+from sloshsph.report.plots import group_probes, plot_probes
 from sloshsph.runfolder import open_run
 
 PROBE_X = np.array([0.01, 0.05, 0.95, 0.99])

@@ -20,7 +20,8 @@ from PIL import Image
 
 import sloshsph
 from sloshsph.cli import main
-from sloshsph.report import ExperimentError, load_experiment, write_report
+from sloshsph.errors import ExperimentError
+from sloshsph.report import load_experiment, write_report
 
 FIGURES = ("probes.png", "snapshots.png", "spacetime.png", "maxima.png", "animation.gif")
 

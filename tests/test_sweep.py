@@ -1,7 +1,7 @@
 """Sweeps: sweep files, member names, the dask runner, reruns, metrics, regimes, rao plots.
 
 One test runs the real solver: three tiny members on a two-process LocalCluster (C47's
-tank at 4 particles per depth, one forcing period of omega/omega1 = 4-6, so a member
+tank at 4 particles per depth, two forcing periods of omega/omega1 = 4-6, so a member
 takes a few seconds), one of them made to fail by a plain file where its run folder
 should go (the run refuses a run folder that is not a folder, as in any `sloshsph run`).
 Everything else uses synthetic run folders or fake table rows and takes milliseconds.
@@ -20,10 +20,12 @@ import xarray as xr
 
 from sloshsph.cli import main
 from sloshsph.config import ConfigError, config_to_toml, load_config
-from sloshsph.rao import RAO_DEFAULTS, parse_ratios, plot_occurrence, plot_rao, rao_sweep
+from sloshsph.sweeps.rao import RAO_DEFAULTS, parse_ratios, plot_occurrence, plot_rao, rao_sweep
 from sloshsph.runfolder import RunHandle
-from sloshsph.sweep import (_previous_state, classify_regime, load_sweep,
-                            member_metrics, member_names, read_summary_csv, run_sweep)
+from sloshsph.analysis import classify_regime, member_metrics, period_windows
+from sloshsph.report import write_report
+from sloshsph.sweeps import load_sweep, make_sweep, member_names, read_summary_csv, run_sweep
+from sloshsph.sweeps.execution import _previous_state
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -151,7 +153,9 @@ def dask_client():
 
 def test_sweep_runs_records_failure_and_resumes(tmp_path, dask_client, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    lines = "\n".join(f'"{k}" = {v}' for k, v in TINY.items())
+    # two periods: the mean maximum (analysis.probe_mean_maximum) averages windows between
+    # quiet phases, and a one-period record holds no complete one
+    lines = "\n".join(f'"{k}" = {v}' for k, v in {**TINY, "run.periods": 2}.items())
     sweep_file = _write(tmp_path / "tiny.toml",
                         f'base = "C47"\n[set]\n{lines}\n[vary]\n"motion.frequency_ratio" = [4.0, 5.0, 6.0]\n')
     sweep = load_sweep(sweep_file)
@@ -243,7 +247,7 @@ def test_killed_member_resumes_from_its_checkpoint_and_only_runs_one(tmp_path, d
     code = textwrap.dedent(f"""
         import os, signal
         from sloshsph import simulation
-        from sloshsph.sweep import load_sweep
+        from sloshsph.sweeps import load_sweep
         step = simulation.Simulation.step
         def killing_step(self, t_limit):
             if self.t >= 0.3:
@@ -307,18 +311,65 @@ def _time(periods=4):
     return np.arange(int(round(periods * PERIOD / STEP)) + 1) * STEP
 
 
-def test_member_metrics_mean_of_the_last_half_of_the_period_maxima(tmp_path):
+def test_member_metrics_without_a_steady_state_average_the_last_three_windows(tmp_path):
     t = _time(4)
     amplitude = 0.01 * (1 + np.floor(t / PERIOD))  # 0.01, 0.02, 0.03, 0.04 per period
-    handle = _fake_run(tmp_path / "run", amplitude * np.sin(2 * math.pi * t / PERIOD), t)
+    eta = amplitude * np.sin(2 * math.pi * t / PERIOD)
+    handle = _fake_run(tmp_path / "run", eta, t)
     metrics = member_metrics(handle)
-    # periods 3 and 4 of 4: maxima 0.03 and 0.04, each sampled exactly at its crest
-    # (t = k T + T/4 is a sample), so the mean is exact to rounding
-    assert metrics["eta_max_mean_x0.05"] == pytest.approx(0.035, rel=1e-9)
-    assert metrics["eta_max_mean_x0.01"] == pytest.approx(0.0175, rel=1e-9)
+    # The windows start at the quiet phase, the sine's trough bin centred at 0.7625 T
+    # (t0 = -0.2375 T): window 0 is the start-up, windows 1-3 run from 0.7625 T to
+    # 3.7625 T and hold the crests of periods 1, 2, 3 (t = k T + T/4, a sample): maxima
+    # 0.02, 0.03, 0.04. They grow by far more than 0.1 of the range, so there is no steady
+    # state and the mean is over the last three complete windows, all of them here.
+    assert metrics["eta_max_mean_x0.05"] == pytest.approx(0.03, rel=1e-9)
+    assert metrics["eta_max_mean_x0.01"] == pytest.approx(0.015, rel=1e-9)
+    # the mean level over those windows: the amplitude steps up inside each window (at
+    # t = 2, 4, 6 s), so this is not zero; recomputed here from the signal
+    windows = period_windows(t, PERIOD, (0.7625 - 1.0) * PERIOD)
+    expected = float(np.mean(eta[np.concatenate(windows[1:4])]))
+    assert metrics["eta_mean_x0.05"] == pytest.approx(expected, rel=1e-12, abs=1e-15)
+    assert abs(expected) > 1e-4  # the window choice matters: not a zero by accident
+    assert (metrics["wall_time_s"], metrics["steps"], metrics["max_u_over_c0"]) == (12.5, 1000, 0.05)
+
+
+def test_member_metrics_average_the_steady_windows(tmp_path):
+    t = _time(6)
+    handle = _fake_run(tmp_path / "run", 0.02 * np.sin(2 * math.pi * t / PERIOD), t)
+    metrics = member_metrics(handle)
+    # windows 1-5 repeat the same crest 0.02: steady from window 1, all five averaged
+    assert metrics["eta_max_mean_x0.05"] == pytest.approx(0.02, rel=1e-9)
+    assert metrics["eta_max_mean_x0.01"] == pytest.approx(0.01, rel=1e-9)
     # whole periods of a sine average to zero (to rounding of the sampled sums)
     assert metrics["eta_mean_x0.05"] == pytest.approx(0.0, abs=1e-12)
-    assert (metrics["wall_time_s"], metrics["steps"], metrics["max_u_over_c0"]) == (12.5, 1000, 0.05)
+
+
+@pytest.mark.parametrize("signal, steady", [
+    (lambda t: 0.02 * np.sin(2 * math.pi * t / PERIOD), True),
+    (lambda t: 0.01 * (1 + np.floor(t / PERIOD)) * np.sin(2 * math.pi * t / PERIOD), False),
+])
+def test_sweep_table_and_metrics_json_give_the_same_mean_maximum(tmp_path, monkeypatch, signal, steady):
+    """One run folder, two consumers: the sweep table (summary.csv, hence `sloshsph rao`)
+    and `sloshsph report`'s metrics.json report the same mean maximum at every probe."""
+    monkeypatch.chdir(tmp_path)
+    sweep = make_sweep("C47", {"run.periods": [5]}, out=tmp_path / "sw")
+    member = sweep.members[0]
+    folder = sweep.out / member.name
+    t = _time(5)
+    _fake_run(folder, signal(t), t)
+    cfg = member.config
+    _write(folder / "config.toml", config_to_toml(cfg, cfg.derived().as_dict()))
+
+    result = run_sweep(sweep, quiet=True)  # completed before: skipped, measured, tabled
+    assert result.skipped == [member.name] and result.ran == []
+    (row,) = read_summary_csv(sweep.out / "summary.csv")
+    metrics = json.loads((write_report(folder) / "metrics.json").read_text(encoding="utf-8"))
+
+    assert [p["steady"] for p in metrics["probes"]] == [steady, steady]
+    for probe in metrics["probes"]:
+        label = f"x{probe['x_m']:g}"
+        assert probe["mean_max_m"] is not None
+        assert row[f"eta_max_mean_{label}"] == probe["mean_max_m"]  # exactly: one function
 
 
 def _bore(t, amplitude, front=0.025, train=0.0):

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from sloshsph import __version__
 from sloshsph.config import BUILTIN_CASES, ConfigError, config_to_toml, load_config, parse_set_options
-from sloshsph.errors import OutputError, RunFolderError
+from sloshsph.errors import ExperimentError, OutputError, RunFolderError, SweepSchedulerError
 
 PROG = "sloshsph"
 
@@ -132,7 +132,7 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 def _run_sweep(sweep, args: argparse.Namespace, only=None):
     """Run a validated sweep; returns (exit status, SweepResult or None)."""
-    from sloshsph.sweep import SweepSchedulerError, run_sweep
+    from sloshsph.sweeps import run_sweep
 
     try:
         result = run_sweep(sweep, scheduler=args.scheduler, quiet=args.quiet, only=only)
@@ -160,7 +160,7 @@ def _run_sweep(sweep, args: argparse.Namespace, only=None):
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from sloshsph.sweep import load_sweep
+    from sloshsph.sweeps import load_sweep
 
     sweep = load_sweep(args.sweep_file, out=args.out)  # ConfigError: exit 2, nothing run
     only = [name.strip() for item in args.only for name in item.split(",") if name.strip()]
@@ -168,7 +168,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_rao(args: argparse.Namespace) -> int:
-    from sloshsph.rao import parse_ratios, plot_occurrence, plot_rao, rao_sweep
+    from sloshsph.sweeps.rao import parse_ratios, plot_occurrence, plot_rao, rao_sweep
 
     ratios = parse_ratios(args.ratios) if args.ratios is not None else None  # None: RAO_RATIOS
     sweep = rao_sweep(args.depth_ratio, args.amplitude_ratio, ratios,
@@ -182,7 +182,7 @@ def cmd_rao(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from sloshsph.report import ExperimentError, write_report
+    from sloshsph.report import write_report
 
     try:
         folder = write_report(args.run, args.experiment)

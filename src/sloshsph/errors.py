@@ -31,3 +31,11 @@ class OutputError(_MessageOSError):
     marked ``failed`` and what was written before stays readable (exit status 1)."""
 
     exit_status = 1
+
+
+class SweepSchedulerError(RuntimeError):
+    """The dask scheduler given with --scheduler cannot be reached."""
+
+
+class ExperimentError(ValueError):
+    """The experiment CSV is missing or malformed; the message names the problem."""

@@ -466,7 +466,7 @@ def _drive(folder: Path, sim: Simulation, outputs, logger, summary: dict, quiet:
     if status == "interrupted":
         raise KeyboardInterrupt
     try:
-        from .plots import plot_probes
+        from .report.plots import plot_probes
         plot_probes(folder / "probes.nc", folder / "probes.png", title=cfg.name)
     except Exception as exc:  # a plot must never lose a finished run
         logger.warning("probe plot failed: %s", exc)

@@ -33,20 +33,17 @@ from matplotlib.animation import PillowWriter
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from sloshsph.analysis import period_windows, run_metrics, run_parameters
-from sloshsph.plots import group_probes, plot_snapshots
-from sloshsph.runfolder import RunHandle, open_run
+from ..analysis import period_windows, run_metrics, run_parameters
+from ..errors import ExperimentError
+from ..runfolder import RunHandle, open_run
+from .plots import group_probes, plot_snapshots
 
-__all__ = ["ExperimentError", "load_experiment", "write_report"]
+__all__ = ["load_experiment", "write_report"]
 
 #: Phases (fractions of the period) of the snapshot figure, within the last period.
 SNAPSHOT_PHASES = (0.0, 0.2, 0.4, 0.6, 0.8)
 #: Most frames of the GIF; its frames are spread evenly over the animated stretch.
 GIF_FRAMES = 36
-
-
-class ExperimentError(ValueError):
-    """The experiment CSV is missing or malformed; the message names the problem."""
 
 
 # ----------------------------------------------------------------------- experiment CSV

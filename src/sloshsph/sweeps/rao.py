@@ -3,11 +3,12 @@
 ``sloshsph rao`` sweeps omega/omega1 over [0.8, 1.8] for H = 0.06 L, A = 0.03 L on the
 C47 tank and plots
 
-* ``rao.png``: the mean maximum wave height at 5 cm from the wall over H, against
-  omega/omega1, beside the linear-theory amplitude at the same point (VALIDATION.md
-  section 2; unbounded at resonance, which is the point of the comparison);
-* ``occurrence.png``: the (H/L, omega/omega1) plane with the bore band of VALIDATION.md
-  section 4 and each member marked by its regime (``sweep.classify_regime``).
+* ``rao.png``: the mean maximum wave height at 5 cm from the wall over H
+  (``analysis.probe_mean_maximum``, the number of the member's metrics.json), against
+  omega/omega1, beside the linear-theory amplitude at the same point (docs/method.md
+  §V2; unbounded at resonance, which is the point of the comparison);
+* ``occurrence.png``: the (H/L, omega/omega1) plane with the bore band of docs/method.md
+  §V4 and each member marked by its regime (``analysis.classify_regime``).
 
 The plots read only the sweep table (rows as in summary.csv), so they can be redrawn from
 a finished sweep folder without running anything.
@@ -25,9 +26,10 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from . import theory
-from .config import ConfigError, load_config
-from .sweep import PROBE_X, Sweep, make_sweep
+from .. import theory
+from ..analysis import PROBE_X
+from ..config import ConfigError, load_config
+from .definition import Sweep, make_sweep
 
 __all__ = ["RAO_BASE", "RAO_DEFAULTS", "RAO_RATIOS", "parse_ratios", "plot_occurrence",
            "plot_rao", "rao_sweep"]
@@ -38,7 +40,7 @@ RAO_RATIOS = "0.8:1.8:11"
 
 RAO_DEFAULTS: dict[str, Any] = {
     "numerics.particles_per_depth": 6,  # C47's coarse default: ~4 min per member on one core
-    "run.periods": 8,                   # the metrics use the last 4, after the start-up
+    "run.periods": 8,                   # the mean maximum: over the steady periods, else the last 3
     "output.snapshot_interval": 0.0,    # no particle snapshots: probes and surface suffice
 }
 """Resolution and length of each ``sloshsph rao`` member (``--set`` overrides them)."""
