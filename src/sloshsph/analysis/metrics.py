@@ -24,6 +24,7 @@ from .waves import peaks_per_period, probe_mean_maximum, runup, window_mean
 __all__ = ["as_dict", "member_metrics", "probe_label", "run_metrics", "run_parameters"]
 
 
+# merge: use the io package's one jsonable (output._jsonable today; same rule for these values)
 def _jsonable(value: Any) -> Any:
     """Nested lists/dicts of plain Python values, NaN and inf as None (strict JSON)."""
     if isinstance(value, dict):
