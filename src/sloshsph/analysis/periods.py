@@ -161,4 +161,3 @@ def steady_start_from_maxima(maxima, ranges, rtol, min_periods) -> int | None:
     if best is None or end - best + 1 < min_periods:
         return None
     return best
-

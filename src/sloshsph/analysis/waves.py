@@ -270,5 +270,3 @@ def runup(t, eta, period, method="threshold", t0=0.0) -> RunUp:
         result.t_impact.append(impact)
         result.delay_over_T.append((t[i_max] - impact) / period if math.isfinite(impact) else math.nan)
     return result
-
-

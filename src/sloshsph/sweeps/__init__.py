@@ -1,8 +1,7 @@
 """Parameter sweeps: one run folder per member, each member a dask.distributed task.
 
-A sweep file (README, "Sweeps") names a base case, overrides for
-every member (``[set]``) and lists of values (``[vary]``) whose Cartesian product gives
-the members::
+A sweep file (README, "Sweeps") names a base case, overrides for every member (``[set]``)
+and lists of values (``[vary]``) whose Cartesian product gives the members::
 
     base = "C47"                       # built-in case, or a case TOML relative to this file
     out = "sweeps/rao-h006"            # default sweeps/<file stem>, relative to the cwd

@@ -211,7 +211,6 @@ def cell(value: Any) -> Any:
     return json.dumps(value, default=str)
 
 
-
 def write_sweep_record(sweep: Sweep) -> None:
     """out/sweep.toml: the sweep as run, itself a sweep file (``sloshsph sweep out/sweep.toml``
     reruns it into the same folder, skipping what is done)."""

@@ -163,7 +163,6 @@ def _can_resume(folder: Path, cfg: Config, state: str) -> bool:
         return False
 
 
-
 # merge: use config.compare
 def _comparable(cfg: Config) -> dict[str, Any]:
     data = cfg.model_dump()
@@ -245,7 +244,6 @@ def _connect(scheduler: str | None, client: Any, n_workers: int | None, n_pendin
     finally:
         local.close()
         cluster.close()
-
 
 
 # ------------------------------------------------------------------------ progress

@@ -186,4 +186,3 @@ def _parse_cell(text: str | None) -> Any:
         except ValueError:
             pass
     return text
-
