@@ -1,6 +1,6 @@
 """Command line: exit statuses, messages without tracebacks, ``show`` output that reloads.
 
-The solver is replaced by a fake ``sloshsph.driver.run``, so these tests check the
+The solver is replaced by a fake ``sloshsph.api.run``, so these tests check the
 command's contract (arguments, defaults, error mapping) in milliseconds.
 """
 
@@ -24,8 +24,8 @@ class FakeRunFolderExists(FileExistsError):
 
 @pytest.fixture
 def fake_sim(monkeypatch):
-    """Replace the driver's ``run`` by a fake that records the calls (nothing is solved)."""
-    import sloshsph.driver
+    """Replace ``sloshsph.api.run`` by a fake that records the calls (nothing is solved)."""
+    import sloshsph.api
 
     calls: list[dict] = []
     behaviour: dict = {"raise": None}
@@ -36,7 +36,7 @@ def fake_sim(monkeypatch):
             raise behaviour["raise"]
         return types.SimpleNamespace(path=Path(out))
 
-    monkeypatch.setattr(sloshsph.driver, "run", run)
+    monkeypatch.setattr(sloshsph.api, "run", run)
     return types.SimpleNamespace(calls=calls, behaviour=behaviour)
 
 

@@ -22,7 +22,7 @@ from sloshsph.io.netcdf import ParticleWriter, ProbeWriter, SurfaceWriter
 from sloshsph.io.runfolder import prepare_run_folder, setup_run_log, write_summary
 from sloshsph.io.runhandle import open_run
 from sloshsph.io.vtk import VTKSeriesWriter
-from sloshsph.plots import group_probes, plot_probes
+from sloshsph.report.plots import group_probes, plot_probes
 
 PROBE_X = np.array([0.01, 0.05, 0.95, 0.99])
 PROBE_ATTRS = {"omega": 2.47, "omega1": 2.40, "period": 2.54, "fill_depth": 0.06, "case": "C47"}

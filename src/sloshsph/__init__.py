@@ -18,7 +18,7 @@ _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 __version__ = "0.1.0"
 
 from .config import Config, load_config  # noqa: E402
-from .driver import resume, run  # noqa: E402
+from .api import resume, run  # noqa: E402
 from .errors import ConfigError, SimulationError  # noqa: E402
 from .io.runhandle import RunHandle, open_run  # noqa: E402
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from sloshsph import __version__
 from sloshsph.config import BUILTIN_CASES, config_to_toml, load_config, parse_set_options
-from sloshsph.errors import ConfigError, OutputError, RunFolderError
+from sloshsph.errors import ConfigError, ExperimentError, OutputError, RunFolderError, SweepSchedulerError
 
 PROG = "sloshsph"
 
@@ -51,7 +51,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     # Refuse before importing (and compiling) the solver; it checks again itself.
     if not args.overwrite and _is_nonempty(out):
         return _refuse_existing(out)
-    from sloshsph.driver import run
+    from sloshsph.api import run
     from sloshsph.errors import SimulationError
 
     try:
@@ -82,7 +82,7 @@ def _resume(args: argparse.Namespace) -> int:
                f"{', '.join(given)} cannot be given with it")
         return 2
     overrides = parse_set_options(args.set)
-    from sloshsph.driver import resume
+    from sloshsph.api import resume
     from sloshsph.errors import SimulationError
 
     folder = Path(args.resume)
@@ -134,7 +134,7 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 def _run_sweep(sweep, args: argparse.Namespace, only=None):
     """Run a validated sweep; returns (exit status, SweepResult or None)."""
-    from sloshsph.sweep import SweepSchedulerError, run_sweep
+    from sloshsph.sweeps import run_sweep
 
     try:
         result = run_sweep(sweep, scheduler=args.scheduler, quiet=args.quiet, only=only)
@@ -162,7 +162,7 @@ def _run_sweep(sweep, args: argparse.Namespace, only=None):
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from sloshsph.sweep import load_sweep
+    from sloshsph.sweeps import load_sweep
 
     sweep = load_sweep(args.sweep_file, out=args.out)  # ConfigError: exit 2, nothing run
     only = [name.strip() for item in args.only for name in item.split(",") if name.strip()]
@@ -170,7 +170,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_rao(args: argparse.Namespace) -> int:
-    from sloshsph.rao import parse_ratios, plot_occurrence, plot_rao, rao_sweep
+    from sloshsph.sweeps.rao import parse_ratios, plot_occurrence, plot_rao, rao_sweep
 
     ratios = parse_ratios(args.ratios) if args.ratios is not None else None  # None: RAO_RATIOS
     sweep = rao_sweep(args.depth_ratio, args.amplitude_ratio, ratios,
@@ -184,7 +184,7 @@ def cmd_rao(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from sloshsph.report import ExperimentError, write_report
+    from sloshsph.report import write_report
 
     try:
         folder = write_report(args.run, args.experiment)

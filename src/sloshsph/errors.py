@@ -76,6 +76,14 @@ class OutputError(_MessageOSError):
     exit_status = 1
 
 
+class SweepSchedulerError(RuntimeError):
+    """The dask scheduler given with --scheduler cannot be reached."""
+
+
+class ExperimentError(ValueError):
+    """The experiment CSV is missing or malformed; the message names the problem."""
+
+
 class SimulationError(RuntimeError):
     """A run that went unstable; the message says what, when and where.
 

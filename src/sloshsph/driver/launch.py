@@ -226,11 +226,6 @@ def _drive(folder: Path, sim, outputs, logger, summary: dict, quiet: bool,
         raise SimulationError(error)
     if status == "interrupted":
         raise KeyboardInterrupt
-    try:
-        from ..plots import plot_probes
-        plot_probes(folder / "probes.nc", folder / "probes.png", title=cfg.name)
-    except Exception as exc:  # a plot must never lose a finished run
-        logger.warning("probe plot failed: %s", exc)
     return open_run(folder)
 
 
