@@ -105,7 +105,7 @@ def test_mls_pressure_gradient_is_not_conservative():
     # The check above can fail: with numerics.pressure_gradient = "mls", set A particles
     # (80 % of the block, kappa <= 4) use the MLS gradient of M7, -(1/rho_i) sum_j
     # (p_j - p_i) G_j, whose weights G_j belong to particle i alone, so the pair force is
-    # not antisymmetric. Measured |sum m a| = 8e-4 of sum m|a| with this seed.
+    # not antisymmetric. Measured |sum m a| = 1.5e-2 of sum m|a| with this seed.
     sim, rng = _blob(pressure_gradient="mls")
     s = sim.state
     s.logj = rng.normal(0.0, 3e-3, s.n)
