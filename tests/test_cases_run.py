@@ -18,6 +18,16 @@ def _short(case):
             "output.snapshot_interval": 1e-3}
 
 
+def _initial_surface(cfg, x):
+    """Height of the initial free surface at x (m above the floor): the fill with its
+    standing wave, or the top of the block under x (0 where there is none)."""
+    if cfg.tank.blocks:
+        tops = [b.y[1] for b in cfg.tank.blocks if b.x[0] <= x <= b.x[1]]
+        return max(tops, default=0.0)
+    a = cfg.initial.standing_wave_amplitude
+    return cfg.tank.fill_depth + a * np.cos(np.pi * x / cfg.tank.length)
+
+
 @pytest.mark.parametrize("case", BUILTIN_CASES)
 def test_builtin_case_runs(case, tmp_path):
     cfg = sloshsph.load_config(case, overrides=_short(case))
@@ -25,10 +35,19 @@ def test_builtin_case_runs(case, tmp_path):
     s = run.summary
     assert s["status"] == "completed"
     assert s["steps"] >= 3
-    assert s["diagnostics"]["mass_error"] == 0.0
     assert s["diagnostics"]["max_u_over_c0"] < 0.1
+    assert s["diagnostics"]["particles_reflected"] == 0
     p = run.probes
     assert p.sizes["time"] == 3 and np.isfinite(p.eta.values).all()
+    d = cfg.derived()
+    eta = p.eta.values  # (probe_x, time), from the fill depth
+    # the probes see the initial surface at t = 0 (measured exact to 1e-5 m) and, over
+    # these few steps, a surface that has moved less than a quarter spacing (measured
+    # at most 0.03 dx, Ccc's wall probe), inside the tank
+    start = np.array([_initial_surface(cfg, x) for x in cfg.probes.x]) - d.fill_depth
+    assert np.abs(eta[:, 0] - start).max() < 0.25 * d.dx
+    assert np.abs(eta - eta[:, :1]).max() < 0.25 * d.dx
+    assert (eta >= -d.fill_depth).all() and (eta <= cfg.tank.height - d.fill_depth).all()
 
 
 def test_run_folder_contents(tmp_path):

@@ -3,8 +3,9 @@
 Tank 0.3 m long, H = 0.06 m, 8 particles per depth (dx = 7.5 mm), 3 s (= 3.7 periods of
 the first mode, 40 acoustic crossings of the depth). Thresholds are those of the issue:
 bottom pressure within 2 % of rho0 g H, spurious speeds below 2 % of sqrt(gH), probes
-within a quarter particle spacing of the still level; plus exact mass conservation and
-no particle leaving the tank.
+within a quarter particle spacing of the still level; plus the fluid's mass and area
+(the particles' volume against the area under the free surface) and no particle leaving
+the tank.
 """
 
 import numpy as np
@@ -46,14 +47,27 @@ def test_free_surface_stays_level(still):
     assert np.abs(eta).max() < 0.25 * sim.derived.dx
 
 
-def test_mass_exact_and_particles_inside(still):
+def test_mass_area_and_particles_inside(still):
     sim, rec = still
     *_, inside = rec.arrays()
     assert inside.all()
     assert sim.diag.reflected == 0
-    assert sim.state.mass.sum() == sim.total_mass0
+    s = sim.state
+    L, rho0, c0 = sim.cfg.tank.length, sim.cfg.fluid.density, sim.derived.c0
+    # masses are set once (rho dV0 of the hydrostatic start): they must add up to the
+    # weakly compressible column, rho0 int_0^H exp(g (H - y)/c0^2) dy per unit length
+    # (particles.hydrostatic_state: a midpoint rule over the rows, relative error
+    # (g dx/c0^2)^2/24 = 4.1e-9 here, measured -4.07e-9)
+    column = rho0 * L * c0 * c0 / G * np.expm1(G * H / (c0 * c0))
+    assert abs(s.mass.sum() / column - 1.0) < 1e-8
     # the fluid volume (weakly compressible) stays within the acoustic density band
-    assert abs(sim.state.volume.sum() / sim.state.dv0.sum() - 1.0) < 5e-3
+    assert abs(s.volume.sum() / s.dv0.sum() - 1.0) < 5e-3
+    # the area under the M15 free surface is the particles' volume sum m/rho: measured
+    # 6e-7 of L H at t = 0 and 0.006 dx L after 3 s; tolerance 0.02 dx L (a particle
+    # lost, or a density drifting from the particles' volume, shows as dx L per row)
+    xs = np.linspace(0.0, L, 121)
+    area = np.trapezoid(sim.surface_heights(xs), xs)
+    assert abs(area - s.volume.sum()) < 0.02 * sim.derived.dx * L
 
 
 @pytest.mark.slow
