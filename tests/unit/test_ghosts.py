@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from sloshsph.particles import column_lattice, hydrostatic_state
+from sloshsph.model.particles import column_lattice, hydrostatic_state
 from sloshsph.physics.ghosts import (
     BOTTOM,
     CORNER_LB,

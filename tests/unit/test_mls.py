@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from sloshsph.particles import column_lattice, hydrostatic_state
+from sloshsph.model.particles import column_lattice, hydrostatic_state
 from sloshsph.physics.kernels import get_kernel
 from sloshsph.physics.mls import condition_number, sym3_eigenvalues, sym3_inverse
 from sloshsph.schemes.csph import CSPH

@@ -22,7 +22,7 @@ import pytest
 from sloshsph.config import load_config
 from sloshsph.driver import Simulation
 
-DATA = Path(__file__).parent / "data" / "dam_break_koshizuka_oka.csv"
+DATA = Path(__file__).parents[1] / "data" / "dam_break_koshizuka_oka.csv"
 A_COL = 1.0
 G = 9.81
 

@@ -183,7 +183,7 @@ def test_verlet_list_equals_bruteforce():
 def test_structure_reused_within_skin_gives_same_rates():
     """Rates from a neighbour structure built before a displacement smaller than half the
     skin equal those of a fresh build (the skin argument of schemes/csph.py)."""
-    from sloshsph.particles import column_lattice, hydrostatic_state
+    from sloshsph.model.particles import column_lattice, hydrostatic_state
     from sloshsph.physics.kernels import get_kernel
     from sloshsph.schemes.csph import CSPH
 
