@@ -15,7 +15,7 @@ import os as _os
 # Passive waiting costs little when the machine is idle. Must precede numba's start.
 _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-__version__ = "0.1.0"
+from .version import __version__  # noqa: E402
 
 from .config import Config, load_config  # noqa: E402
 from .api import resume, run  # noqa: E402

@@ -15,7 +15,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from sloshsph import __version__
+from sloshsph.version import __version__
 from sloshsph.config import BUILTIN_CASES, config_to_toml, load_config, parse_set_options
 from sloshsph.errors import ConfigError, ExperimentError, OutputError, RunFolderError, SweepSchedulerError
 

@@ -24,7 +24,7 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
-from .. import __version__
+from ..version import __version__
 from ..config import check_same_config, config_to_toml, load_config
 from ..errors import OutputError, ResumeError, RunFolderError, SimulationError
 from ..io.checkpoint import (CHECKPOINT, FAILED_STATE, checkpoint_config, read_checkpoint,

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from ..version import __version__
 from ..config import Config, comparable, config_to_toml
 from ..errors import ResumeError
 from .files import atomic_savez

@@ -34,7 +34,7 @@ from typing import Any
 import netCDF4
 import numpy as np
 
-from .. import __version__
+from ..version import __version__
 from ..errors import OutputError
 from .files import atomic_write, copy_file, fsync_dir, fsync_path, jsonable, unlink_if_file
 
