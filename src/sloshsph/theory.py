@@ -1,10 +1,10 @@
-"""Reference relations for validating the solver (docs/VALIDATION.md, METHOD.md section 12).
+"""Reference relations for validating the solver (docs/method.md §V1-§V7, §12).
 
 Pure numpy, vectorised: every argument may be a scalar or an array and the results follow
 numpy broadcasting. Nothing here knows about particles; these are the analytic and
 empirical yardsticks that the tests and the analysis compare the simulations against.
 
-Axes are the tank-fixed ones of VALIDATION.md: x in [0, L] from the left wall, y up,
+Axes are the tank-fixed ones of docs/method.md Part II: x in [0, L] from the left wall, y up,
 still surface at y = H. The tank displacement is x_T(t) = A sin(omega t).
 """
 
@@ -18,17 +18,17 @@ from scipy.optimize import brentq
 from .constants import GRAVITY
 
 # Leading-order half-width of the bore band in omega/omega1 per sqrt(A/L)
-# (VALIDATION.md section 4); 1.559 = 2 sqrt(6)/pi to the printed digits.
+# (docs/method.md §V4); 1.559 = 2 sqrt(6)/pi to the printed digits.
 BORE_BAND_COEFF = 1.559
 # Empirical upward shift of the bore band per unit A/L seen in nonlinear shallow-water
-# simulations ("about 3 A/L higher", VALIDATION.md section 4). A fit, not a derivation.
+# simulations ("about 3 A/L higher", docs/method.md §V4). A fit, not a derivation.
 BORE_BAND_SHIFT = 3.0
 
 _MODE_CHUNK = 64  # modes summed per step: bounds memory to chunk * size(broadcast(x, t))
 
 
 def wavenumber(n, length):
-    """k_n = n pi / L of the n-th sloshing mode (VALIDATION.md section 1).
+    """k_n = n pi / L of the n-th sloshing mode (docs/method.md §V1).
 
     The cos(k_n x) modes satisfy no-flux at both walls x = 0 and x = L.
     """
@@ -36,7 +36,7 @@ def wavenumber(n, length):
 
 
 def natural_frequency(n, length, depth, gravity=GRAVITY):
-    """omega_n = sqrt(g k_n tanh(k_n H)): linear dispersion relation (VALIDATION.md section 1).
+    """omega_n = sqrt(g k_n tanh(k_n H)): linear dispersion relation (docs/method.md §V1).
 
     Sway excites only the odd modes n = 1, 3, 5, ... (the forcing is antisymmetric about
     the tank centre).
@@ -80,7 +80,7 @@ def _modal_sum(x, t, length, depth, omega, gravity, n_modes, coefficient):
 
 def linear_sway_elevation(x, t, length, depth, amplitude, omega, gravity=GRAVITY,
                           start="rest_in_lab", phase=0.0, n_modes=400):
-    """Linear free-surface elevation eta(x, t) of a swaying tank (VALIDATION.md section 2).
+    """Linear free-surface elevation eta(x, t) of a swaying tank (docs/method.md §V2).
 
     Modal solution eta = sum_{n odd} beta_n(t) cos(k_n x) of
     beta_n'' + omega_n^2 beta_n = P_n Xddot_T, P_n = 4 L omega_n^2 / (g n^2 pi^2),
@@ -93,7 +93,7 @@ def linear_sway_elevation(x, t, length, depth, amplitude, omega, gravity=GRAVITY
       applied as a body force, beta_n = P_n A ((omega^3/omega_n) sin omega_n t
       - omega^2 sin omega t) / (omega_n^2 - omega^2). This is what a tank-fixed solver
       started from a still, hydrostatic state reproduces.
-    - ``"steady"``: the periodic part only (VALIDATION.md section 2, "steady state").
+    - ``"steady"``: the periodic part only (docs/method.md §V2, "steady state").
 
     Inviscid theory never damps the free omega_n parts, so compare whole transients. The
     series converges slowly near the walls (coefficients ~ 1/n^2 as in the quasi-static
@@ -125,7 +125,7 @@ def linear_sway_elevation(x, t, length, depth, amplitude, omega, gravity=GRAVITY
 
 
 def linear_sway_steady_amplitude(x, length, depth, amplitude, omega, gravity=GRAVITY, n_modes=400):
-    """Amplitude of the periodic linear response at x (VALIDATION.md section 2).
+    """Amplitude of the periodic linear response at x (docs/method.md §V2).
 
     |(A omega^2/g) sum_{n odd} [4L/(n^2 pi^2)] omega_n^2/(omega_n^2 - omega^2) cos(k_n x)|:
     the steady part is eta = -(A omega^2/g) sin(omega t) * (that sum), so its amplitude is the
@@ -141,12 +141,12 @@ def linear_sway_steady_amplitude(x, length, depth, amplitude, omega, gravity=GRA
 
 
 def _tk_omega2(omega0):
-    """Third-order frequency correction of Tadjbakhsh & Keller (1960), VALIDATION.md section 3."""
+    """Third-order frequency correction of Tadjbakhsh & Keller (1960), docs/method.md §V3."""
     return (9.0 * omega0**-7 - 12.0 * omega0**-3 - 3.0 * omega0 - 2.0 * omega0**5) / 32.0
 
 
 def standing_wave_frequency(wave_amplitude, length, depth, gravity=GRAVITY, mode=1):
-    """Frequency of a finite-amplitude standing wave, third order (VALIDATION.md section 3).
+    """Frequency of a finite-amplitude standing wave, third order (docs/method.md §V3).
 
     omega = sqrt(g k) (omega0 + eps^2 omega2 / 2), eps = k a, omega0 = sqrt(tanh kH),
     omega2 = (9 omega0^-7 - 12 omega0^-3 - 3 omega0 - 2 omega0^5)/32 (Tadjbakhsh & Keller
@@ -161,7 +161,7 @@ def standing_wave_frequency(wave_amplitude, length, depth, gravity=GRAVITY, mode
 
 
 def critical_kh():
-    """kH at which the Tadjbakhsh-Keller correction omega2 vanishes (~1.05809, VALIDATION.md section 3)."""
+    """kH at which the Tadjbakhsh-Keller correction omega2 vanishes (~1.05809, docs/method.md §V3)."""
     # omega2 is monotone decreasing in omega0 on (0, 1): positive for shallow, negative deep.
     omega0 = brentq(_tk_omega2, 0.5, 1.0, xtol=1e-15, rtol=1e-15)
     return math.atanh(omega0**2)
@@ -170,7 +170,7 @@ def critical_kh():
 def critical_depth_ratio():
     """H/L of the first mode where the response changes from hard to soft spring (~0.33680).
 
-    k1 = pi/L, so H/L = (kH)_crit / pi (VALIDATION.md section 3, METHOD.md section 12).
+    k1 = pi/L, so H/L = (kH)_crit / pi (docs/method.md §V3, docs/method.md §12).
     """
     return critical_kh() / math.pi
 
@@ -179,9 +179,9 @@ def bore_band(amplitude_over_length, shifted=True):
     """Band of omega/omega1 in which a resonantly swayed shallow tank carries bores.
 
     Leading order (Chester-type characteristic analysis of non-dispersive shallow water,
-    VALIDATION.md section 4): 1 -/+ 1.559 sqrt(A/L), e.g. 0.730-1.270 at A/L = 0.03.
-    With ``shifted=True`` both edges are moved up by 3 A/L, the shift that VALIDATION.md
-    section 4 reports from nonlinear shallow-water simulations ("about 3 A/L higher"). That
+    docs/method.md §V4): 1 -/+ 1.559 sqrt(A/L), e.g. 0.730-1.270 at A/L = 0.03.
+    With ``shifted=True`` both edges are moved up by 3 A/L, the shift that docs/method.md
+    §V4 reports from nonlinear shallow-water simulations ("about 3 A/L higher"). That
     shift is an empirical fit quoted there, not a derived result: it reproduces the quoted
     upper edges (1.36 at A/L = 0.03, 1.185 at 0.01) and the lower edge 0.875 at 0.01 to about
     0.001, but gives 0.820 (not the quoted 0.79) for the lower edge at A/L = 0.03. Dispersion,
@@ -197,7 +197,7 @@ def bore_celerity(h1, h2, gravity=GRAVITY):
     """Speed of a bore entering still water of depth h1 with depth h2 behind it.
 
     W = sqrt(g h2 (h1 + h2) / (2 h1)) from the shallow-water jump conditions (Stoker 1957,
-    VALIDATION.md section 4); tends to sqrt(g h1)(1 + 3/4 (h2 - h1)/h1) for a weak bore.
+    docs/method.md §V4); tends to sqrt(g h1)(1 + 3/4 (h2 - h1)/h1) for a weak bore.
     """
     h1 = np.asarray(h1, dtype=float)
     h2 = np.asarray(h2, dtype=float)
@@ -205,14 +205,14 @@ def bore_celerity(h1, h2, gravity=GRAVITY):
 
 
 def shallow_water_celerity(depth, gravity=GRAVITY):
-    """sqrt(g H): long-wave speed; the seed's bores leave a wall at about this speed (section 4)."""
+    """sqrt(g H): long-wave speed; the seed's bores leave a wall at about this speed (docs/method.md §V4)."""
     return np.sqrt(gravity * np.asarray(depth, dtype=float))
 
 
 def viscous_decay_rate(nu, k):
     """Decay rate 2 nu k^2 of a linear standing wave, amplitude ~ exp(-rate t).
 
-    Lamb (1932) section 348, free-slip walls (VALIDATION.md section 7).
+    Lamb (1932) section 348, free-slip walls (docs/method.md §V7).
     """
     return 2.0 * np.asarray(nu, dtype=float) * np.asarray(k, dtype=float) ** 2
 
@@ -220,7 +220,7 @@ def viscous_decay_rate(nu, k):
 def monaghan_viscosity(alpha, h, c0, dim=2):
     """Kinematic viscosity equivalent to Monaghan's artificial viscosity: alpha h c0 / (2 (dim + 2)).
 
-    alpha h c0 / 8 in 2D (VALIDATION.md section 7); combine with ``viscous_decay_rate`` to
+    alpha h c0 / 8 in 2D (docs/method.md §V7); combine with ``viscous_decay_rate`` to
     predict how fast the solver's numerical viscosity damps a standing wave.
     """
     return np.asarray(alpha, dtype=float) * np.asarray(h, dtype=float) \

@@ -1,5 +1,5 @@
 """Every built-in case runs a few steps through the public API and writes a complete,
-self-describing run folder (docs/INTERFACE.md)."""
+self-describing run folder (README, "The run folder")."""
 
 import json
 import tomllib

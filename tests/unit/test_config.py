@@ -1,6 +1,6 @@
 """Configuration: built-in cases, layered overrides, exclusive groups, error messages.
 
-The numbers for the paper's cases are those of docs/VALIDATION.md (section 1), so a
+The numbers for the paper's cases are those of docs/method.md §V1, so a
 change in the dispersion relation or a case file shows up here first.
 """
 
@@ -26,7 +26,7 @@ from sloshsph.errors import ConfigError
 
 # ------------------------------------------------------------------ built-in cases
 
-PAPER = {  # case: (H/L, omega/omega1, omega rad/s, T s), VALIDATION.md section 1
+PAPER = {  # case: (H/L, omega/omega1, omega rad/s, T s), docs/method.md §V1
     "C54": (0.030, 1.178, 2.0047, 3.1342),
     "C47": (0.060, 1.028, 2.4632, 2.5508),
     "C48": (0.060, 0.897, 2.1493, 2.9233),
@@ -78,7 +78,7 @@ def test_still_and_dambreak():
     still = load_config("still").derived()
     assert still.omega == 0.0 and still.frequency_ratio == 0.0
     assert still.duration == 5.0
-    assert still.period == pytest.approx(2.6222, rel=2e-4)  # T1 of VALIDATION.md
+    assert still.period == pytest.approx(2.6222, rel=2e-4)  # T1 of docs/method.md §V1
 
     cfg = load_config("dambreak")
     d = cfg.derived()

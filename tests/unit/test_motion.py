@@ -1,4 +1,4 @@
-"""Tank motion as a body force in tank axes (METHOD.md section 8, M12; physics/motion.py).
+"""Tank motion as a body force in tank axes (docs/method.md §8, M12; physics/motion.py).
 
 Sway x_T(t) = r(t) A sin(w t + phase), ramp r = (1 - cos(pi t/t_r))/2 for t < t_r;
 f = g - a_T = (-x_T'', -g).

@@ -1,4 +1,4 @@
-"""Run-folder writers and readers: the files of docs/INTERFACE.md round-trip by name."""
+"""Run-folder writers and readers: the files of README, "The run folder" round-trip by name."""
 
 from __future__ import annotations
 

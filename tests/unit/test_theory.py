@@ -1,7 +1,7 @@
-"""Reference relations in sloshsph.theory against the numbers printed in docs/VALIDATION.md.
+"""Reference relations in sloshsph.theory against the numbers printed in docs/method.md (§V1-§V7).
 
 The numbers are copied here (the tests never read the shared docs); each block cites the
-VALIDATION.md section it comes from. Tolerances are the printed digits.
+docs/method.md section (§V1-§V7) it comes from. Tolerances are the printed digits.
 """
 
 import math
@@ -14,7 +14,7 @@ from sloshsph import theory
 G = 9.81
 L = 1.0
 
-# --- VALIDATION.md section 1: natural frequencies, L = 1 m, g = 9.81 m/s^2 -------------------
+# --- docs/method.md §V1: natural frequencies, L = 1 m, g = 9.81 m/s^2 -------------------
 # columns: H/L, omega1, T1, omega3, shallow-water omega1 = pi sqrt(gH)/L
 SECTION1_TABLE = [
     (0.030, 1.7018, 3.6921, 5.0464, 1.7043),
@@ -25,7 +25,7 @@ SECTION1_TABLE = [
 
 @pytest.mark.parametrize("depth, omega1, period1, omega3, omega1_sw", SECTION1_TABLE)
 def test_natural_frequencies_table(depth, omega1, period1, omega3, omega1_sw):
-    # VALIDATION.md section 1, printed to 4 decimals: tolerance half a unit of the last digit.
+    # docs/method.md §V1, printed to 4 decimals: tolerance half a unit of the last digit.
     w1 = theory.natural_frequency(1, L, depth, G)
     assert w1 == pytest.approx(omega1, abs=5e-5)
     assert 2 * np.pi / w1 == pytest.approx(period1, abs=5e-5)
@@ -44,7 +44,7 @@ def test_natural_frequency_vectorised():
     assert theory.wavenumber(3, 2.0) == pytest.approx(1.5 * np.pi)
 
 
-# VALIDATION.md section 1, paper cases (Table 1 of the seed): H/L, omega/omega1, omega, T.
+# docs/method.md §V1, paper cases (Table 1 of the seed): H/L, omega/omega1, omega, T.
 # omega/omega1 is printed to 3 decimals only, so omega agrees to ~1e-3 relative at best.
 @pytest.mark.parametrize("depth, ratio, omega, period", [
     (0.030, 1.178, 2.0047, 3.1342),
@@ -58,7 +58,7 @@ def test_paper_case_frequencies(depth, ratio, omega, period):
     assert 2 * np.pi / w == pytest.approx(period, abs=5e-5)
 
 
-# --- VALIDATION.md section 2: worked linear-response values -------------------------------
+# --- docs/method.md §V2: worked linear-response values -------------------------------
 # H/L = 0.125, A/L = 0.01, omega/omega1 = 0.7, T = 2.6450 s, probe at x = 5 cm, eta in mm.
 SEC2_DEPTH = 0.125
 SEC2_AMPLITUDE = 0.01
@@ -127,7 +127,7 @@ def test_transients_are_steady_plus_free_modes():
 
 
 def test_initial_conditions():
-    # Both starts have eta = 0 at t = 0; rest_in_tank also has d(eta)/dt = 0 there (section 2).
+    # Both starts have eta = 0 at t = 0; rest_in_tank also has d(eta)/dt = 0 there (docs/method.md §V2).
     x = np.linspace(0.0, L, 11)
     args = (L, SEC2_DEPTH, SEC2_AMPLITUDE, SEC2_OMEGA, G)
     for start in ("rest_in_lab", "rest_in_tank"):
@@ -156,7 +156,7 @@ def test_modal_equation_and_sign():
 
 
 def test_quasi_static_limit():
-    # VALIDATION.md section 2: omega -> 0, steady eta(0, t) -> (L/2) Xddot_T / g.
+    # docs/method.md §V2: omega -> 0, steady eta(0, t) -> (L/2) Xddot_T / g.
     omega = 1e-3
     t = np.array([0.3, 1.0, 2.0]) / omega
     xddot = -SEC2_AMPLITUDE * omega**2 * np.sin(omega * t)
@@ -195,16 +195,16 @@ def test_invalid_arguments():
                                      n_modes=0)
 
 
-# --- VALIDATION.md section 3: Tadjbakhsh & Keller third-order standing wave -----------------
+# --- docs/method.md §V3: Tadjbakhsh & Keller third-order standing wave -----------------
 def test_critical_depth():
-    # VALIDATION.md section 3: omega2 = 0 at kH = 1.05809, H/L = 0.33680.
+    # docs/method.md §V3: omega2 = 0 at kH = 1.05809, H/L = 0.33680.
     assert theory.critical_kh() == pytest.approx(1.05809, abs=5e-6)
     assert theory.critical_depth_ratio() == pytest.approx(0.33680, abs=5e-6)
 
 
 def test_standing_wave_frequency_spring_type():
     # Zero amplitude gives the linear omega1; hard spring below the critical depth, soft
-    # above, amplitude-independent at it (VALIDATION.md section 3).
+    # above, amplitude-independent at it (docs/method.md §V3).
     depths = np.array([0.06, 0.125, 0.5])
     w0 = theory.standing_wave_frequency(0.0, L, depths, G)
     np.testing.assert_allclose(w0, theory.natural_frequency(1, L, depths, G), rtol=1e-14)
@@ -225,16 +225,16 @@ def test_standing_wave_deep_water_limit():
     assert w == pytest.approx(np.sqrt(G * k) * (1 - (k * a) ** 2 / 8), rel=1e-12)
 
 
-# --- VALIDATION.md section 4: bores -----------------------------------------------------------
+# --- docs/method.md §V4: bores -----------------------------------------------------------
 def test_bore_band_leading_order():
-    # VALIDATION.md section 4: 1 -/+ 1.559 sqrt(A/L) = 0.730-1.270 at A/L = 0.03.
+    # docs/method.md §V4: 1 -/+ 1.559 sqrt(A/L) = 0.730-1.270 at A/L = 0.03.
     lo, hi = theory.bore_band(0.03, shifted=False)
     assert lo == pytest.approx(0.730, abs=5e-4)
     assert hi == pytest.approx(1.270, abs=5e-4)
 
 
 def test_bore_band_shifted_quoted_values():
-    # VALIDATION.md section 4 quotes the nonlinear shallow-water band as "about 3 A/L higher":
+    # docs/method.md §V4 quotes the nonlinear shallow-water band as "about 3 A/L higher":
     # ~0.79-1.36 at A/L = 0.03 and ~0.875-1.185 at A/L = 0.01. The uniform 3 A/L shift gives
     # 1.3600 at 0.03 and 0.8741, 1.1859 at 0.01: within one unit of the last quoted digit of
     # these "~" values (not half a unit: no single shift rounds to both 0.875 and 1.185).
@@ -246,7 +246,7 @@ def test_bore_band_shifted_quoted_values():
 
 
 def test_bore_band_shifted_lower_edge_at_003():
-    # VALIDATION.md section 4 quotes ~0.79 here, but its own rule (leading-order band
+    # docs/method.md §V4 quotes ~0.79 here, but its own rule (leading-order band
     # 0.730-1.270 shifted up by about 3 A/L) gives 0.820; the upper edge 1.36 and both
     # A/L = 0.01 edges agree with the rule. theory.bore_band implements the stated rule;
     # the 0.03 difference is reported in the README rather than hidden in a tolerance.
@@ -261,7 +261,7 @@ def test_bore_band_vectorised():
 
 
 def test_bore_celerity_weak_bore_limit():
-    # VALIDATION.md section 4: W ~ sqrt(g h1)(1 + 3/4 (h2 - h1)/h1) for a weak bore; the
+    # docs/method.md §V4: W ~ sqrt(g h1)(1 + 3/4 (h2 - h1)/h1) for a weak bore; the
     # error of that expansion is second order in the jump.
     h1 = 0.06
     errors = []
@@ -281,7 +281,7 @@ def test_bore_celerity_strong():
     assert theory.bore_celerity(0.02, 0.06, G) == pytest.approx(math.sqrt(6 * G * 0.02))
 
 
-# --- VALIDATION.md section 7: viscous damping --------------------------------------------------
+# --- docs/method.md §V7: viscous damping --------------------------------------------------
 def test_viscous_decay_and_monaghan_viscosity():
     # Lamb 1932 section 348: amplitude ~ exp(-2 nu k^2 t); Monaghan nu = alpha h c0 / 8 in 2D.
     assert theory.viscous_decay_rate(1e-6, 2.0) == pytest.approx(8e-6)

@@ -1,4 +1,4 @@
-"""Dam break against Koshizuka & Oka (1996) (VALIDATION.md section 5).
+"""Dam break against Koshizuka & Oka (1996) (docs/method.md §V5).
 
 Column a = 1 m wide, 2a high, in a 4 m x 4 m box (built-in case ``dambreak``),
 dx = a/20. Front definition: the furthest fluid particle of the bottom layer (y < 2 dx)
@@ -58,5 +58,5 @@ def test_front_late_documented_lead(fronts):
     assert np.all((s.x >= 0) & (s.x <= 4.0) & (s.y >= 0) & (s.y <= 4.0))
     # The one-particle-thick tip slides at p ~ 0, where the ghost pressure cannot repel it:
     # 15 of 800 particles touch the floor by T = 3 and are mirrored back by the safety net
-    # of METHOD.md section 7 (counted in summary.json); guard that count.
+    # of docs/method.md §7 (counted in summary.json); guard that count.
     assert sim.diagnostics.reflected <= 0.025 * s.n

@@ -1,4 +1,4 @@
-"""First-mode free decay of a standing wave against linear theory (VALIDATION.md 1, 3).
+"""First-mode free decay of a standing wave against linear theory (docs/method.md §V1, §V3).
 
 Tank L = 1 m, H = 0.25 m (H/L = 0.25: dispersive enough that the third-order
 Tadjbakhsh-Keller correction is 0.2 % at this amplitude), initial surface

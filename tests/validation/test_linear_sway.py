@@ -1,4 +1,4 @@
-"""Small-amplitude forced sway against the linear transient (VALIDATION.md section 2).
+"""Small-amplitude forced sway against the linear transient (docs/method.md §V2).
 
 Tank L = 1 m, H = 0.5 m (H/L = 0.5: deep enough that the response stays linear: the
 Ursell number is small, while at H/L = 0.25 the free first mode already shifts +3 % at

@@ -1,4 +1,4 @@
-"""Wave probes (M15) against the cross-check of METHOD.md section 11: the highest fluid
+"""Wave probes (M15) against the cross-check of docs/method.md §11: the highest fluid
 particle within |x_j - x0| < dx, plus dx/2, during a sloshing run (C47, 6 per depth,
 half a period: the bore forms at the left wall). The two measures of the free surface
 differ by the particle arrangement, so they must agree to within a particle spacing.

@@ -1,4 +1,4 @@
-"""Still water (VALIDATION.md section 6): hydrostatics held for several seconds.
+"""Still water (docs/method.md §V6): hydrostatics held for several seconds.
 
 Tank 0.3 m long, H = 0.06 m, 8 particles per depth (dx = 7.5 mm), 3 s (= 3.7 periods of
 the first mode, 40 acoustic crossings of the depth). Thresholds are those of the issue:

@@ -159,8 +159,8 @@ class NumericsConfig(_Section):
 
     _section: ClassVar[str] = "numerics"
 
-    scheme: str = Field("csph", description="the paper's corrected SPH (only choice for now)")
-    integrator: str = Field("rk4", description="time integrator (registered: rk4)")
+    scheme: str = Field("csph", description='right-hand-side scheme by registered name: "csph", the paper\'s corrected SPH (docs/method.md §3-§7)')
+    integrator: str = Field("rk4", description='time integrator by registered name: "rk4", classical Runge-Kutta (docs/method.md §9)')
     kernel: Literal["gaussian", "wendland"] = Field(
         "gaussian", description='"gaussian" (support 3h) or "wendland" (support 2h)'
     )
@@ -178,7 +178,7 @@ class NumericsConfig(_Section):
         4.0, ge=1, description="1, MLS correction used only where the moment matrix condition number is below this"
     )
     filter: Literal["mls", "delta", "none"] = Field(
-        "delta", description='"mls" density re-initialisation (METHOD.md section 6, option 1), "delta" diffusion term (option 3, M10) or "none"'
+        "delta", description='"mls" density re-initialisation (docs/method.md §6, option 1), "delta" diffusion term (option 3, M10) or "none"'
     )
     pressure_gradient: Literal["mls", "symmetric"] = Field(
         "symmetric", description='set A momentum: "mls" corrected gradient (M7) or "symmetric" set B sum (M6) for every particle'

@@ -255,7 +255,7 @@ def _finish_summary(folder, sim, summary, status, error, failure, checkpointer, 
     if failure:
         summary["failure"] = failure
     if sim.diagnostics.max_u_over_c0 > 0.1:
-        logger.warning("max|u|/c0 reached %.3f (> 0.1, METHOD.md section 9): raise "
+        logger.warning("max|u|/c0 reached %.3f (> 0.1, docs/method.md §9): raise "
                        "numerics.sound_speed_factor for a weakly compressible flow",
                        sim.diagnostics.max_u_over_c0)
     if sim.diagnostics.reflected:

@@ -1,5 +1,5 @@
 """Case set-up: the initial particle state and the tank motion from a configuration
-(METHOD.md sections 8 and 10)."""
+(docs/method.md §8 and §10)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from ..physics.motion import AtRest, Sway, initial_fluid_velocity
 
 
 def tank_motion(cfg, derived):
-    """The motion object of section 8 (uniform body force M12)."""
+    """The motion object of docs/method.md §8 (uniform body force M12)."""
     g = cfg.fluid.gravity
     if cfg.motion.kind == "none":
         return AtRest(gravity=g)

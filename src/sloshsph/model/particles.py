@@ -1,4 +1,4 @@
-"""Particle state and the initial lattice (METHOD.md sections 1 and 10).
+"""Particle state and the initial lattice (docs/method.md §1 and §10).
 
 Struct of arrays; the integrated state is (x, y, u, v, logj) with logj = ln J,
 J = dV/dV(0). Masses are constant: m_i = rho_i(0) dV_i(0) with the hydrostatic density,
@@ -47,7 +47,7 @@ def column_lattice(x0: float, x1: float, surface, dx: float, y0: float = 0.0):
     """Particles filling columns between x0 and x1 from y0 up to ``surface(x)``.
 
     The horizontal spacing is adjusted so an integer number of columns fills [x0, x1]
-    exactly (walls half a spacing away, section 7). Each column has the same number of
+    exactly (walls half a spacing away, docs/method.md §7). Each column has the same number of
     rows, nearest to (surface - y0)/dx, stretched to reach the local surface exactly: a
     standing-wave start then has its exact initial shape, not a staircase.
     Returns x, y, dvol (area per particle), top (local surface height of each particle).
