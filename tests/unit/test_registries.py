@@ -1,0 +1,55 @@
+"""The scheme and integrator registries: what the configuration reaches by name."""
+
+import numpy as np
+import pytest
+
+from sloshsph import integrators, schemes
+from sloshsph.config import load_config
+from sloshsph.errors import ConfigError
+from sloshsph.model import Model
+
+
+def test_defaults_are_registered():
+    assert "csph" in schemes.names() and "rk4" in integrators.names()
+
+
+@pytest.mark.parametrize("registry, getter", [(schemes, schemes.get_scheme),
+                                              (integrators, integrators.get_integrator)])
+def test_unknown_name_lists_the_registered_ones(registry, getter):
+    with pytest.raises(KeyError) as err:
+        getter("no-such-thing")
+    for name in registry.names():
+        assert name in str(err.value)
+
+
+def test_a_name_registers_once():
+    with pytest.raises(ValueError, match="registered twice"):
+        integrators.register_integrator("rk4", stages=4, courant_limit=2.8, description="")(
+            lambda *a: a)
+    with pytest.raises(ValueError, match="registered twice"):
+        schemes.register_scheme("csph")(lambda *a: a)
+
+
+def test_the_configuration_selects_from_the_registries():
+    model = Model(load_config("still", {"tank.length": 0.3, "numerics.particles_per_depth": 4,
+                                        "probes.x": [0.1]}))
+    assert model.integrator is integrators.get_integrator("rk4")
+    assert type(model.scheme).__name__ == "CSPH"
+    for key in ("numerics.scheme", "numerics.integrator"):
+        with pytest.raises(ConfigError) as err:
+            load_config("still", {key: "no-such-thing"})
+        assert err.value.key == key and "registered:" in str(err.value)
+
+
+@pytest.mark.parametrize("name", integrators.names())
+def test_every_integrator_is_exact_for_a_linear_ode(name):
+    """du/dt = -u over one step: every registered integrator of order >= 1 agrees with
+    exp(-dt) to its order (an error of a few dt^(order+1)); here dt = 0.01."""
+    step = integrators.get_integrator(name).step
+    u0 = (np.array([1.0]),)
+
+    def rates(t, s):
+        return (-s[0],)
+
+    (u1,) = step(rates, 0.0, u0, 0.01, rates(0.0, u0))
+    assert abs(u1[0] - np.exp(-0.01)) < 1e-5
