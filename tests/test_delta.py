@@ -1,4 +1,4 @@
-"""delta-SPH diffusion (METHOD.md section 6, option 3, M10) and its ghost gradients.
+"""delta-SPH diffusion (docs/method.md §6, option 3, M10) and its ghost gradients.
 
 The term delta h c0 sum psi_ij.grad W_ij dV_j with the renormalised gradient <grad rho>
 vanishes for a linear density field, so it must leave the hydrostatic column alone, at

@@ -1,4 +1,4 @@
-"""Free-slip ghost particles (METHOD.md section 7, M11) and the hydrostatic balance.
+"""Free-slip ghost particles (docs/method.md §7, M11) and the hydrostatic balance.
 
 Tank [0, L] x [0, HT] in tank axes. For a wall with outward normal n and a fluid particle
 at distance d in (0, reach], the ghost sits at x + 2 d n, carries u - 2 (u.n) n, the
@@ -67,7 +67,7 @@ def _check_wall_ghost(g, kind, px, py, state):
     un = pu * nx + pv * ny
     assert g["u"] == pytest.approx(pu - 2 * un * nx, abs=1e-15)
     assert g["v"] == pytest.approx(pv - 2 * un * ny, abs=1e-15)
-    pg = pp + 2 * d * prho * (FX * nx + FY * ny)  # M11 in METHOD.md's form
+    pg = pp + 2 * d * prho * (FX * nx + FY * ny)  # M11 in docs/method.md's form
     assert g["p"] == pytest.approx(pg, rel=1e-12)
     assert g["rho"] == pytest.approx(RHO0 + pg / C0**2, rel=1e-14)
     assert g["dv"] == pdv
@@ -188,7 +188,7 @@ def test_still_water_hydrostatic_balance():
 
     Quantity tested: the residual vertical acceleration Dv/Dt / g, where Dv/Dt is what
     CSPH.rates returns (pressure + viscous part a_p plus the body force f_y = -g), i.e.
-    (a_p,y - g)/g. METHOD.md section 4's "(a_y + g)/g" reports this same residual: set B
+    (a_p,y - g)/g. docs/method.md §4's "(a_y + g)/g" reports this same residual: set B
     top row -0.02 at h/dx = 1.33. (Read literally with a_y = Dv/Dt it would be ~1, not a
     residual.) Observed here: rows 0..8 between -1.7e-4 (bottom row: the correction uses
     rho_i over 2d, an O(g d/c0^2) ~ 1e-4 error) and +6.6e-5; top row -0.02095; horizontal
@@ -206,9 +206,9 @@ def test_still_water_hydrostatic_balance():
     res = dv / g
     top_row = np.isclose(st.y, st.y.max())
     assert top_row.sum() == 50
-    # METHOD.md section 7: "residual then below 0.001 g" with the corrected ghost pressure
+    # docs/method.md §7: "residual then below 0.001 g" with the corrected ghost pressure
     assert np.abs(res[~top_row]).max() < 1e-3
-    # METHOD.md section 4: set B top row -0.02 at h/dx = 1.33; the brief's window [-0.05, 0]
+    # docs/method.md §4: set B top row -0.02 at h/dx = 1.33; the brief's window [-0.05, 0]
     assert np.all((res[top_row] >= -0.05) & (res[top_row] <= 0.0))
     assert not scheme.set_a[top_row].any()  # the top row is set B (kappa 6 > 4)
     # by left-right symmetry of lattice and ghosts, horizontal forces cancel to round-off

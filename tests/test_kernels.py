@@ -1,6 +1,6 @@
 """Smoothing kernels M2 (truncated Gaussian, support 3h) and M3 (Wendland C2, support 2h).
 
-METHOD.md section 2. The compiled kernel functions are called from Python (numba
+docs/method.md §2. The compiled kernel functions are called from Python (numba
 dispatchers are callable) or vectorised with ``np.vectorize``; the formulas are never
 re-implemented here, so the tests check the code, not a copy of it.
 
@@ -16,7 +16,7 @@ from scipy.integrate import quad
 
 from sloshsph.physics.kernels import GAUSSIAN_SUPPORT, KERNELS, WENDLAND_SUPPORT, get_kernel
 
-# (kernel name, support in units of h, usual h/dx of METHOD.md section 2)
+# (kernel name, support in units of h, usual h/dx of docs/method.md §2)
 KERNEL_CASES = [("gaussian", 3.0, 1.33), ("wendland", 2.0, 2.0)]
 H_VALUES = [1.0, 0.37, 0.006 * 1.33]  # unit, arbitrary, and a run's h (dx = H/10, H = 0.06)
 
@@ -161,7 +161,7 @@ def test_lattice_gradient_consistency(name, support, ratio, dx):
 @pytest.mark.parametrize("name, support, _ratio", KERNEL_CASES)
 @pytest.mark.parametrize("h", H_VALUES)
 def test_fused_value_and_derivative(name, support, _ratio, h):
-    # Kernel.w_dw (one exponential, used in the rates pass) must equal (w, dw): same
+    # Kernel.w_dw (one exponential for both) must equal (w, dw): same
     # formulas reassociated under fastmath, so round-off only: a few ulp (rtol 1e-13), or
     # a few ulp of W(0) (resp. 1/h^3) where exp(-q^2) - e^-9 cancels near q = 3 (observed
     # ~3e-21 W(0) there); and exactly zero outside the support.

@@ -1,8 +1,8 @@
-"""First-order MLS (METHOD.md section 3, M5) and the kappa test, at two levels.
+"""First-order MLS (docs/method.md §3, M5) and the kappa test, at two levels.
 
 1. The closed-form 3x3 algebra of physics/mls.py against numpy.linalg.
 2. The scheme's pass 1 (``CSPH.neighbourhood`` + ``CSPH.moments``) on particle lattices in
-   a tank: kappa values of METHOD.md section 3, the set A/B flag, and the MLS properties
+   a tank: kappa values of docs/method.md §3, the set A/B flag, and the MLS properties
    (linear fields reproduced exactly, diffuse gradient exact with zero-sum weights),
    recomputed here by brute force with numpy over the arrays CSPH exposes (fluid first,
    then ghosts) and the inverse moment matrix it stores in ``CSPH.binv``.
@@ -118,7 +118,7 @@ def test_condition_number_singular_is_inf():
         for _ in range(20):
             v = rng.normal(size=(3, rank))
             cases.append(v @ v.T)
-    # a single row of particles: no y-moments at all (METHOD.md section 3: singular)
+    # a single row of particles: no y-moments at all (docs/method.md §3: singular)
     sx = np.arange(-4, 5) * 0.75
     w = np.exp(-sx**2)
     cases.append(np.array([[w.sum(), (w * sx).sum(), 0], [(w * sx).sum(), (w * sx * sx).sum(), 0],
@@ -203,12 +203,12 @@ def test_pass1_matches_bruteforce():
     np.testing.assert_allclose(scheme.rho_m8, ref, rtol=1e-12)
 
 
-# METHOD.md section 3 [checked], 3h Gaussian on a lattice with a flat free surface:
+# docs/method.md §3 [checked], 3h Gaussian on a lattice with a flat free surface:
 # bulk 2.0; one dx below the surface 2.6 (h/dx = 1.33) / 3.5 (h/dx = 2); surface 6.0 / 7.0.
 # Observed here (ghosts complete the support at the walls, so every column agrees):
 #   h/dx = 1.33: bulk rows 0-7: 2.0101 (row 7: 2.0580); row 8: 2.5588; row 9: 6.0038
 #   h/dx = 2.0 : bulk rows 0-6: 2.0102 .. 2.0986;      row 8: 3.4586; row 9: 6.9768
-# Tolerance +-0.1 (the brief's; METHOD prints one decimal).
+# Tolerance +-0.1 (the brief's; docs/method.md prints one decimal).
 KAPPA_CASES = [(1.33, 7, 2.6, 6.0), (2.0, 6, 3.5, 7.0)]
 
 
@@ -233,7 +233,7 @@ def test_set_a_flag_is_kappa_test(kappa_max, n_set_b_rows):
     scheme, _, st = _lattice_scheme(kappa_max=kappa_max)
     assert np.array_equal(scheme.set_a, scheme.kappa <= kappa_max)
     row = _rows(st)
-    # with the values above: 4 sends only the surface row to set B (METHOD.md default),
+    # with the values above: 4 sends only the surface row to set B (docs/method.md default),
     # 2.3 also the row below, 1e6 none, 1.5 everything
     assert np.array_equal(scheme.set_a, row < 10 - n_set_b_rows)
 
@@ -270,7 +270,7 @@ def test_mls_reproduces_linear_fields(kernel, ratio, kappa_max, perturb):
 
 @pytest.mark.parametrize("kernel, ratio, kappa_max, perturb", MLS_CASES)
 def test_diffuse_gradient_exact_for_linear_fields(kernel, ratio, kappa_max, perturb):
-    """G_j(x_i) = (1/h) rows 2-3 of A^-1 P_j W_ij dV_j (METHOD.md section 3, form b)."""
+    """G_j(x_i) = (1/h) rows 2-3 of A^-1 P_j W_ij dV_j (docs/method.md §3, form b)."""
     scheme, nbh, st = _lattice_scheme(kernel, ratio, kappa_max, perturb, seed=2)
     sa = scheme.set_a
     sx, sy, wv, _ = _pairs(scheme, nbh)
@@ -294,7 +294,7 @@ def test_diffuse_gradient_exact_for_linear_fields(kernel, ratio, kappa_max, pert
 
 
 def test_single_row_is_singular_and_set_b():
-    # A single horizontal row of particles in mid-air (METHOD.md section 3: "single row
+    # A single horizontal row of particles in mid-air (docs/method.md §3: "single row
     # singular"): no y-moments, kappa = inf, so set B and the Shepard density whatever
     # kappa_max is. Guards the kappa test against inf handling (the passes use fastmath).
     n = 30
@@ -318,8 +318,8 @@ def test_single_row_is_singular_and_set_b():
 @pytest.mark.parametrize("kernel, ratio, rel_tol", [("gaussian", 1.33, 1e-5), ("wendland", 2.0, 3e-3)])
 def test_bulk_kappa_is_inverse_second_moment(kernel, ratio, rel_tol):
     # In the bulk A ~ diag(1, m2, m2) with m2 = int (x/h)^2 W dA = (pi/h^2) int W r^3 dr,
-    # so kappa_bulk = 1/m2: 2.01006 for the truncated Gaussian (METHOD's "2.0"), but 3.6
-    # exactly (m2 = 5/18) for Wendland C2 -- close to the default kappa_max = 4, so with
+    # so kappa_bulk = 1/m2: 2.01006 for the truncated Gaussian (docs/method.md's "2.0"), but
+    # 3.6 exactly (m2 = 5/18) for Wendland C2 -- close to the default kappa_max = 4, so with
     # Wendland a disordered bulk starts falling into set B (5.7% of the bulk at 0.2 dx
     # disorder, observed). Lattice vs integral, observed: gaussian 3e-7, wendland 1.7e-3
     # (the lattice-sum errors of test_kernels.py); tolerances ~2-30x above.

@@ -1,4 +1,4 @@
-"""Ghost particles for free-slip walls of a rectangular tank (METHOD.md section 7, M11).
+"""Ghost particles for free-slip walls of a rectangular tank (docs/method.md §7, M11).
 
 The tank is [0, L] x [0, Ht] in tank-fixed axes. Every fluid particle closer than the
 kernel support to a wall gets a mirror image across it; a particle near two walls also
@@ -7,13 +7,15 @@ evaluation and never integrated.
 
 Ghost pressure uses the hydrostatic correction p_g = p_i + rho_i f.(x_g - x_i) (M11):
 the plain mirror p_g = p_i leaves about -0.62 g unbalanced on the first row above the
-bottom, the corrected one below 0.001 g (METHOD.md section 7, [checked]).
+bottom, the corrected one below 0.001 g (docs/method.md §7, [checked]).
 """
 
 from __future__ import annotations
 
 import numba as nb
 import numpy as np
+
+from .eos import density_from_pressure
 
 # wall codes: image kinds stored per ghost (for tests and debugging)
 LEFT, RIGHT, BOTTOM, TOP = 0, 1, 2, 3
@@ -86,10 +88,10 @@ def fill_ghosts(parent, kind, n, x, y, u, v, p, rho, dv, length, height, fx, fy,
 
     Free slip: the tangential velocity is copied, the normal one reversed; corner images
     reverse both. Pressure p_g = p_i + rho_i f.(x_g - x_i) with (fx, fy) the tank-frame
-    body force per unit mass (M12), uniform here; rho_g from M1. Keeping the image set
-    fixed over a time step lets the scheme reuse its neighbour list (schemes/csph.py).
+    body force per unit mass (M12), uniform here; rho_g from M1 (eos.density_from_pressure).
+    Keeping the image set fixed over a time step lets the scheme reuse its neighbour list
+    (schemes/csph.py).
     """
-    inv_c2 = 1.0 / (c0 * c0)
     for g in range(n):
         i = parent[g]
         k = kind[g]
@@ -115,7 +117,7 @@ def fill_ghosts(parent, kind, n, x, y, u, v, p, rho, dv, length, height, fx, fy,
         gv[g] = vg
         pg = p[i] + rho[i] * (fx * (xg - x[i]) + fy * (yg - y[i]))
         gp[g] = pg
-        grho[g] = rho0 + pg * inv_c2
+        grho[g] = density_from_pressure(pg, rho0, c0)
         gdv[g] = dv[i]
 
 
@@ -157,7 +159,7 @@ def build_ghosts(x, y, u, v, p, rho, dv, length, height, reach, fx, fy, rho0, c0
 
 @nb.njit(cache=True)
 def reflect_into_tank(x, y, u, v, length, height):
-    """Safety net of section 7: a particle found beyond a wall is mirrored back inside.
+    """Safety net of docs/method.md §7: a particle found beyond a wall is mirrored back inside.
 
     Returns the number of particles moved (a diagnostic: it should stay zero)."""
     moved = 0

@@ -1,9 +1,10 @@
-"""Smoothing kernels (METHOD.md section 2, M2 and M3).
+"""Smoothing kernels (docs/method.md §2, M2 and M3).
 
 Each kernel is a pair of compiled scalar functions of (r, h): the value W(r) and the
 radial derivative dW/dr. They are selected once by name (``KERNELS``); the compiled loops
-receive the kernel's integer ``kind`` and call ``kernel_w``/``kernel_w_dw``, whose branch
-on a loop-invariant integer costs nothing measurable. (Passing the functions themselves
+receive the kernel's integer ``kind`` and call ``kernel_pair``/``kernel_from_pair`` (the
+pair passes) or ``kernel_w`` (the surface columns), whose branch on a loop-invariant
+integer costs nothing measurable. (Passing the functions themselves
 as first-class arguments defeats numba's on-disk cache: every process recompiled the
 passes, about 3 s each, and wrote a new cache entry per start.)
 """
@@ -143,8 +144,8 @@ def kernel_from_pair(kind, s, h):
 
 
 class Kernel:
-    """A kernel choice: compiled value, derivative, both at once (``w_dw``, for the hot
-    loop) and the support radius in units of h."""
+    """A kernel choice: compiled value, derivative, both at once (``w_dw``, one
+    exponential) and the support radius in units of h."""
 
     def __init__(self, name, kind, w, dw, w_dw, support_factor):
         self.name = name

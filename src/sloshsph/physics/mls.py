@@ -1,4 +1,4 @@
-"""First-order MLS algebra (METHOD.md section 3, M5).
+"""First-order MLS algebra (docs/method.md §3, M5).
 
 The moment matrix is built in scaled coordinates, P_j = [1, (x_j - x_i)/h, (y_j - y_i)/h],
 so its entries are O(1) and its condition number kappa = lambda_max/lambda_min is
@@ -72,3 +72,16 @@ def sym3_inverse(a00, a01, a02, a11, a12, a22):
     det = a00 * c00 + a01 * c01 + a02 * c02
     inv = 1.0 / det
     return c00 * inv, c01 * inv, c02 * inv, c11 * inv, c12 * inv, c22 * inv
+
+
+@nb.njit(cache=True, fastmath=True, inline="always")
+def mls_weight(c0, c1, c2, sx, sy, w):
+    """One row of the MLS corrected kernel at a neighbour (docs/method.md, M5/M7/M8).
+
+    W^MLS_j = (c0 + c1 sx + c2 sy) w with (sx, sy) = (x_j - x_i)/h the scaled offset,
+    w = W_ij dV_j (times 1/h for a gradient row) and (c0, c1, c2) a row of A_i^-1:
+    row 1 is the corrected kernel of M8 (which moments_pass sums as b00 m0 + b01 m1 +
+    b02 m2 from its moments), rows 2-3 the diffuse gradient weights G_j of M7 (form b).
+    Reproduces linear fields exactly wherever A_i is invertible.
+    """
+    return (c0 + c1 * sx + c2 * sy) * w

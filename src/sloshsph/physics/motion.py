@@ -1,4 +1,4 @@
-"""Tank motion as a non-inertial body force in tank-fixed axes (METHOD.md section 8, M12).
+"""Tank motion as a non-inertial body force in tank-fixed axes (docs/method.md §8, M12).
 
 Sway x_T(t) = r(t) A sin(omega t + phase), with an optional smooth ramp
 r(t) = (1 - cos(pi t/t_r))/2 for t < t_r, else 1. In the tank frame the walls are at rest
@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..constants import GRAVITY
+
 
 @dataclass(frozen=True)
 class Sway:
@@ -20,7 +22,7 @@ class Sway:
     omega: float
     phase: float = 0.0
     ramp_time: float = 0.0
-    gravity: float = 9.81
+    gravity: float = GRAVITY
 
     def _ramp(self, t: float) -> tuple[float, float, float]:
         """r, dr/dt, d2r/dt2 of the ramp."""
@@ -58,7 +60,7 @@ class Sway:
 class AtRest:
     """A tank that does not move: gravity only."""
 
-    gravity: float = 9.81
+    gravity: float = GRAVITY
 
     def displacement(self, t: float) -> float:
         return 0.0
@@ -74,7 +76,7 @@ class AtRest:
 
 
 def initial_fluid_velocity(motion, start: str) -> float:
-    """Tank-frame x-velocity of the fluid at t = 0 (section 8).
+    """Tank-frame x-velocity of the fluid at t = 0 (docs/method.md §8).
 
     ``rest_in_lab``: the fluid is at rest in the laboratory while the tank already moves
     at x_T'(0) (impulsive start, as a mechanical system started at x = 0 would do), so

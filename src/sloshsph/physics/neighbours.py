@@ -1,4 +1,4 @@
-"""Cell-linked list neighbour search, O(N) per build (METHOD.md section 1, step 2).
+"""Cell-linked list neighbour search, O(N) per build (docs/method.md §1, step 2).
 
 The domain is covered by square cells of side ``cell_size`` (the kernel support), so the
 neighbours of a point within the support lie in its own cell or the eight around it.

@@ -1,9 +1,11 @@
-"""Right-hand side of the corrected SPH scheme (METHOD.md sections 1-6: M1, M4-M9).
+"""Right-hand side of the corrected SPH scheme (docs/method.md §1-§6: M1, M4-M10).
 
 One evaluation = ghosts (M11) -> cell list -> pass 1 (Shepard sum M4, MLS moments M5,
-kappa test, M8 density) -> pass 2 (evolution equations M6/M7 with viscosity M9 and the
-body force M12). The compiled passes are free functions over plain arrays; the
-``CSPH`` class only owns buffers and constants and calls them in order.
+kappa test, M8 density) -> pass 2 (evolution equations M6/M7 with viscosity M9, the
+delta-SPH diffusion M10 and the body force M12). The compiled passes are free functions
+over plain arrays; the pair terms they sum are the small compiled functions of
+physics/pair.py, physics/mls.py and physics/kernels.py. The ``CSPH`` class only owns
+buffers and constants and calls them in order.
 
 Arrays of the combined set hold the nf fluid particles first, then the ghosts.
 """
@@ -16,22 +18,17 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from ..physics.eos import pressure_from_density
 from ..physics.ghosts import count_ghosts, fill_ghosts, ghost_density_gradients, ghost_images
 from ..physics.kernels import Kernel, kernel_from_pair, kernel_pair, kernel_w
-from ..physics.mls import condition_number, sym3_inverse
+from ..physics.mls import condition_number, mls_weight, sym3_inverse
 from ..physics.neighbours import Grid, build_cells, cell_of, verlet_list
-
-
-@nb.njit(cache=True)
-def pressure_from_density(rho, rho0, c0):
-    """M1: p = c0^2 (rho - rho0)."""
-    return c0 * c0 * (rho - rho0)
+from ..physics.pair import delta_psi, viscosity_pi
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
-def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
-                 nstart, nidx, shep, binv, set_a, kappa, rho_m8, delta, rho, grad_rho,
-                 pair_s):
+def moments_pass(nf, x, y, dv, msum, h, kind, kappa_max, kappa_filter, nstart, nidx,
+                 shep, binv, set_a, kappa, rho_m8, delta, rho, grad_rho, pair_s):
     """Pass 1 for each fluid particle i (sums over fluid and ghosts, self included).
 
     M4: c_i = sum_k W_ik dV_k. M5: scaled moment matrix A_i and its inverse, kappa_i;
@@ -45,7 +42,7 @@ def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
     surface layer's density upwards and, applied every step, detaches that layer (still
     water blows up; see README). First-order MLS reproduces the hydrostatic (linear)
     density there exactly, so the filter uses it up to kappa_filter (default 20: surface
-    6.0, corner 7.7, two-row jet 9, METHOD.md section 3), while the evolution equations
+    6.0, corner 7.7, two-row jet 9, docs/method.md §3), while the evolution equations
     keep the stricter kappa_max that sends the surface to set B.
 
     With ``delta`` the same loop also gives the renormalised density gradient of M10,
@@ -60,7 +57,6 @@ def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
     pass 2 rebuilds W_ij and F_ij = -W'(r)/r cheaply: one float per pair keeps the memory
     per particle low.
     """
-    r2max = support * support
     inv_h = 1.0 / h
     for i in nb.prange(nf):
         xi = x[i]
@@ -144,23 +140,24 @@ def moments_pass(nf, x, y, dv, msum, h, support, kind, kappa_max, kappa_filter,
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
-def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
-               h, support, kind, visc_coef, rho0, fx, fy, nstart, nidx,
-               dl, du, dvel, delta_coef, rho, grad_rho, mls_momentum, pair_s):
+def rates_pass(nf, x, y, u, v, p, dv, shep, binv, set_a, h, kind, visc_coef, rho0, fx, fy,
+               nstart, nidx, dl, du, dvel, delta_coef, rho, grad_rho, mls_momentum, pair_s):
     """Pass 2: evolution equations of each fluid particle.
 
     Set A (M7): D ln J/Dt = sum (u_j - u_i).G_j, Du/Dt = -(1/rho_i) sum (p_j - p_i) G_j with
-    the diffuse MLS gradient weights G_j = (1/h) rows 2-3 of A^-1 P_j W_ij dV_j (METHOD.md
-    section 3, form b). Set B (M6): D ln J/Dt = (1/c_i) sum (u_j - u_i).grad W_ij dV_j,
+    the diffuse MLS gradient weights G_j = (1/h) rows 2-3 of A^-1 P_j W_ij dV_j
+    (docs/method.md §3, form b; ``mls_weight``). Set B (M6):
+    D ln J/Dt = (1/c_i) sum (u_j - u_i).grad W_ij dV_j,
     Du/Dt = -(1/rho_i) sum (p_j/c_j + p_i/c_i) grad W_ij dV_j. Both add the Monaghan
-    viscosity M9, f_v = alpha h c0 (rho0/rho_i) sum pi_ij grad W_ij dV_j, and f (M12).
+    viscosity M9, f_v = alpha h c0 (rho0/rho_i) sum pi_ij grad W_ij dV_j (``viscosity_pi``),
+    and f (M12).
 
-    With ``delta_coef`` = delta h c0 > 0, the delta-SPH diffusion of M10 (METHOD.md
-    section 6, option 3) D_i = delta h c0 sum psi_ij.grad W_ij dV_j enters through
-    D ln J/Dt = -(1/rho_i) D rho/Dt, i.e. d lnJ_i -= D_i/rho_i. Because
-    grad_i W_ij = F (x_j - x_i) with F = -W'/r, psi_ij.grad W_ij reduces to
-    [2(rho_j - rho_i) - (<grad rho>_i + <grad rho>_j).(x_j - x_i)] F. ``rho`` and
-    ``grad_rho`` cover fluid and ghosts (ghost values from ghosts.ghost_density_gradients).
+    With ``delta_coef`` = delta h c0 > 0, the delta-SPH diffusion of M10 (docs/method.md
+    §6, option 3) D_i = delta h c0 sum psi_ij.grad W_ij dV_j enters through
+    D ln J/Dt = -(1/rho_i) D rho/Dt, i.e. d lnJ_i -= D_i/rho_i; psi_ij.grad W_ij =
+    F ``delta_psi``. ``rho`` and ``grad_rho`` cover fluid and ghosts (ghost values from
+    ghosts.ghost_density_gradients); ``rho`` of the fluid is also the 1/rho_i of the
+    momentum equation.
 
     ``mls_momentum`` False keeps set A's MLS divergence but gives every particle set B's
     symmetric pressure sum (``numerics.pressure_gradient = "symmetric"``): the MLS pressure
@@ -178,7 +175,7 @@ def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
         vi = v[i]
         pi_ = p[i]
         ci = shep[i]
-        rhoi = rho_hat[i]
+        rhoi = rho[i]
         use_a = set_a[i]
         b10 = binv[i, 1]
         b11 = binv[i, 3]
@@ -187,7 +184,6 @@ def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
         b21 = binv[i, 4]
         b22 = binv[i, 5]
         pc_i = pi_ / ci
-        rdi = rho[i]
         gri_x = grad_rho[i, 0]
         gri_y = grad_rho[i, 1]
         diff = 0.0
@@ -213,19 +209,19 @@ def rates_pass(nf, x, y, u, v, p, dv, shep, rho_hat, binv, set_a,
             gy = f * dyj
             duj = u[j] - ui
             dvj = v[j] - vi
-            pij = (duj * dxj + dvj * dyj) / (r2 + eps2)
+            pij = viscosity_pi(duj, dvj, dxj, dyj, r2, eps2)
             avx += pij * gx * vj
             avy += pij * gy * vj
             if delta_coef > 0.0:
-                psi = 2.0 * (rho[j] - rdi) - ((gri_x + grad_rho[j, 0]) * dxj
-                                              + (gri_y + grad_rho[j, 1]) * dyj)
+                psi = delta_psi(rho[j] - rhoi, gri_x + grad_rho[j, 0], gri_y + grad_rho[j, 1],
+                                dxj, dyj)
                 diff += psi * f * vj
             if use_a:
                 wv = wij * vj * inv_h
                 sx = dxj * inv_h
                 sy = dyj * inv_h
-                gax = (b10 + b11 * sx + b12 * sy) * wv
-                gay = (b20 + b21 * sx + b22 * sy) * wv
+                gax = mls_weight(b10, b11, b12, sx, sy, wv)
+                gay = mls_weight(b20, b21, b22, sx, sy, wv)
                 div += duj * gax + dvj * gay
             else:
                 div += (duj * gx + dvj * gy) * vj / ci
@@ -312,14 +308,14 @@ class CSPH:
     """Corrected SPH right-hand side for a rectangular tank [0, L] x [0, Ht].
 
     Owns the constants and the combined fluid+ghost buffers; ``rates`` evaluates
-    (du/dt, dv/dt, d lnJ/dt) for a state, ``filtered_logj`` the filter of section 6.
+    (du/dt, dv/dt, d lnJ/dt) for a state, ``filtered_logj`` the filter of docs/method.md §6.
 
     Neighbour structure (ghost images, cell list, Verlet lists) is built with a skin of
     ``skin`` (default 0.1 support) and, after ``begin_step()``, built once at the first
     evaluation and reused by the RK stages, the filter and the probes of that step:
     a step moves particles by at most dt max|u| <= 0.05 h (M14, max|u| < 0.1 c0), far
-    inside the skin (0.3 h for the Gaussian). ``valid_for`` reports the displacement the
-    structure still tolerates; the driver rebuilds when a step would exceed it.
+    inside the skin (0.3 h for the Gaussian). ``displacement_since_build`` reports how far
+    particles moved since the build; the driver rebuilds when that nears the skin.
     Without ``begin_step`` every evaluation rebuilds (tests, one-off calls).
     """
 
@@ -437,7 +433,7 @@ class CSPH:
         npairs = nbh.nidx.size
         if self.pair_s.size < npairs:
             self.pair_s = np.empty(int(1.05 * npairs))
-        moments_pass(nbh.n_fluid, nbh.x, nbh.y, nbh.dv, nbh.msum, self.h, self.support,
+        moments_pass(nbh.n_fluid, nbh.x, nbh.y, nbh.dv, nbh.msum, self.h,
                      self.kernel.kind, self.kappa_max, self.kappa_filter, nbh.nstart, nbh.nidx,
                      self.shep, self.binv, self.set_a, self.kappa, self.rho_m8,
                      self.delta > 0.0, self.arho[:nbh.n_total], self.grad_rho,
@@ -460,15 +456,14 @@ class CSPH:
             agrad[:nf] = self.grad_rho
             ghost_density_gradients(self.parent[nf:nt], self.kind[nf:nt], nt - nf, self.arho,
                                     self.grad_rho, fx, fy, self.c0, agrad[nf:])
-        rates_pass(nf, nbh.x, nbh.y, nbh.u, nbh.v, nbh.p, nbh.dv, shep, self.arho[:nf],
-                   self.binv, self.set_a, self.h, self.support, self.kernel.kind,
-                   self.visc_coef, self.rho0, fx, fy, nbh.nstart, nbh.nidx, dl, du, dvel,
-                   self.delta_coef, self.arho[:nt], agrad, self.mls_momentum,
-                   self.pair_s)
+        rates_pass(nf, nbh.x, nbh.y, nbh.u, nbh.v, nbh.p, nbh.dv, shep, self.binv, self.set_a,
+                   self.h, self.kernel.kind, self.visc_coef, self.rho0, fx, fy, nbh.nstart,
+                   nbh.nidx, dl, du, dvel, self.delta_coef, self.arho[:nt], agrad,
+                   self.mls_momentum, self.pair_s)
         return du, dvel, dl
 
     def filtered_logj(self, x, y, u, v, logj, body_force):
-        """Spatial filter, METHOD.md section 6 option 1: re-initialise density by M8 and
+        """Spatial filter, docs/method.md §6 option 1: re-initialise density by M8 and
         return ln J = ln(m / (rho dV0)). Leaves ``self.last`` ready for the probes."""
         nbh = self.neighbourhood(x, y, u, v, logj, body_force)
         self.moments(nbh)
