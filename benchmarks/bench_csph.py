@@ -25,7 +25,7 @@ lengthens the tank):
   excluded), counted from the cell list by a small numba helper, x RHS evaluations / wall s;
 * the mean neighbour count (those pairs per fluid particle) and the distance tests the 3x3
   cell search makes per particle;
-* ms per RK4 step, split by instrumenting the real ``Simulation.step`` (wrappers on the
+* ms per RK4 step, split by instrumenting the real ``Model.step`` (wrappers on the
   ``CSPH`` instance and on ``build_cells`` in ``sloshsph.schemes.csph``; nothing in src/ is
   changed): ghosts (the four RHS neighbourhoods less their cell lists: ghost counting and
   building, the copies into the combined arrays, p(rho)), cells (``build_cells`` of the four
@@ -44,7 +44,7 @@ lengthens the tank):
 
 Threads: each configuration runs with NUMBA_NUM_THREADS=1 and with all cores; the thread
 count numba reports (``numba.get_num_threads()``) and its threading layer are printed.
-Compile time: ``import sloshsph`` + building a small Simulation + the first RHS evaluation
+Compile time: ``import sloshsph`` + building a small Model + the first RHS evaluation
 + the first whole step, in a subprocess with a fresh empty NUMBA_CACHE_DIR (first use:
 compilation) and again with that now warm cache (start-up).
 
@@ -254,11 +254,11 @@ def worker(args) -> dict:
     import numba
     import numpy as np
 
-    from sloshsph.simulation import Simulation
+    from sloshsph.model import Model
 
     t_far = 1e6  # step limit far away: steps keep their dynamic size
     # warm-up: load (or compile) every kernel at a tiny size, and the pair counter
-    small = Simulation(config_for(400, "refine", args.case))
+    small = Model(config_for(400, "refine", args.case))
     small.step(t_far)
     small.step(t_far)
     xp, xs = output_grid(small)
@@ -272,7 +272,7 @@ def worker(args) -> dict:
     cfg = config_for(args.n, args.lattice, args.case)
     tracemalloc.start()
     t0 = time.perf_counter()
-    sim = Simulation(cfg)
+    sim = Model(cfg)
     t_build = time.perf_counter() - t0
     t0 = time.perf_counter()
     sim.step(t_far)
@@ -353,11 +353,11 @@ COMPILE_SNIPPET = r"""
 import json, time
 t0 = time.perf_counter()
 import sloshsph
-from sloshsph.simulation import Simulation
+from sloshsph.model import Model
 t_import = time.perf_counter() - t0
 cfg = sloshsph.load_config("C47", overrides={"numerics.particles_per_depth": 6})
 t1 = time.perf_counter()
-sim = Simulation(cfg)
+sim = Model(cfg)
 s = sim.state
 sim.scheme.rates(s.x, s.y, s.u, s.v, s.logj, sim.motion.body_force(0.0))
 t_rhs = time.perf_counter() - t1

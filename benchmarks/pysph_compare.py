@@ -22,7 +22,7 @@ each run in its own subprocess:
   h = 1.3*0.03 and m = rho0*0.03^2 from its default dx = 0.03 m when --dx changes; the
   driver (benchmarks/pysph_dambreak_driver.py) sets h = hdx*dx and m = rho0*dx^2 on fluid
   and boundary consistently, and the output says so.
-* ours: the built-in ``dambreak`` case through ``sloshsph.simulation.Simulation.advance``
+* ours: the built-in ``dambreak`` case through ``sloshsph.driver.Simulation.run_until``
   (no output objects: no probes, surface or snapshots, like --disable-output), with
   numerics.dx = the same dx, run.duration = tf, run.threads = --threads. Variants:
   ``wendland`` - Wendland C2 kernel with h/dx = 1.3, support 2h = 2.6 dx as PySPH's, so the
@@ -121,7 +121,7 @@ import json, sys, time
 t0 = time.perf_counter()
 import numpy as np
 import sloshsph
-from sloshsph.simulation import Simulation
+from sloshsph.driver import Simulation
 sys.path.insert(0, sys.argv[1])
 from bench_csph import count_pairs
 t_import = time.perf_counter() - t0
@@ -135,31 +135,31 @@ if opts["sound_speed_factor"]:
 cfg = sloshsph.load_config("dambreak", overrides=over)
 # warm-up: load the cached kernels (or compile them) outside the timing
 t0 = time.perf_counter()
-warm = Simulation(cfg.with_overrides({"numerics.dx": 0.2}))
+warm = Simulation.from_config(cfg.with_overrides({"numerics.dx": 0.2}))
 warm.step(1e6); warm.step(1e6)
 t_warm = time.perf_counter() - t0
 t0 = time.perf_counter()
-sim = Simulation(cfg)
+sim = Simulation.from_config(cfg)
 t_build = time.perf_counter() - t0
 n_rhs = [0]
-rates = sim.scheme.rates
+rates = sim.model.scheme.rates
 def counted(*a, **k):
     n_rhs[0] += 1
     return rates(*a, **k)
-sim.scheme.rates = counted
+sim.model.scheme.rates = counted
 t0 = time.perf_counter()
-sim.advance(sim.derived.duration)
+sim.run_until(sim.derived.duration)
 wall = time.perf_counter() - t0
-nbh = sim.scheme.last
+nbh = sim.model.scheme.last
 pairs, tests = count_pairs(nbh.n_fluid, nbh.x[:nbh.n_total], nbh.y[:nbh.n_total],
-                           sim.scheme.support)
+                           sim.model.scheme.support)
 import numba
 print(json.dumps(dict(code="ours-" + opts["variant"], n_fluid=int(sim.state.n),
     n_ghost_end=int(nbh.n_total - nbh.n_fluid), dx=sim.derived.dx, h0=sim.derived.h,
     c0=sim.derived.c0, kernel=cfg.numerics.kernel, steps=sim.steps, acc_evals=n_rhs[0],
     t_final=sim.t, wall_s=wall, setup_s=t_import + t_warm + t_build, import_s=t_import,
     mean_neighbours=float(pairs.mean()), threads=numba.get_num_threads(),
-    reflected=sim.diag.reflected)))
+    reflected=sim.diagnostics.reflected)))
 """
 
 

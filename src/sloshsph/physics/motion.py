@@ -1,4 +1,4 @@
-"""Tank motion as a non-inertial body force in tank-fixed axes (METHOD.md section 8, M12).
+"""Tank motion as a non-inertial body force in tank-fixed axes (docs/method.md §8, M12).
 
 Sway x_T(t) = r(t) A sin(omega t + phase), with an optional smooth ramp
 r(t) = (1 - cos(pi t/t_r))/2 for t < t_r, else 1. In the tank frame the walls are at rest
@@ -76,7 +76,7 @@ class AtRest:
 
 
 def initial_fluid_velocity(motion, start: str) -> float:
-    """Tank-frame x-velocity of the fluid at t = 0 (section 8).
+    """Tank-frame x-velocity of the fluid at t = 0 (docs/method.md §8).
 
     ``rest_in_lab``: the fluid is at rest in the laboratory while the tank already moves
     at x_T'(0) (impulsive start, as a mechanical system started at x = 0 would do), so
