@@ -19,6 +19,7 @@ import numpy as np
 
 from ..analysis import classify_regime, member_metrics
 from ..config import Config
+from ..io.files import atomic_write
 from ..io.runhandle import open_run
 from .definition import Member, Sweep, cell
 
@@ -114,13 +115,15 @@ def _csv_cell(value: Any) -> str:
 def write_summary_table(rows: Sequence[Mapping[str, Any]], out: Path, sweep: Sweep | None = None) -> None:
     """summary.csv (one row per member, empty cell = no value) and summary.nc (dim ``member``)."""
     columns = _columns(rows)
-    tmp = out / f".{SUMMARY_CSV}.tmp"
-    with open(tmp, "w", newline="", encoding="utf-8") as f:
-        writer = csv.writer(f)
-        writer.writerow(columns)
-        for row in rows:
-            writer.writerow([_csv_cell(row.get(c)) for c in columns])
-    os.replace(tmp, out / SUMMARY_CSV)
+
+    def fill(tmp: Path) -> None:
+        with open(tmp, "w", newline="", encoding="utf-8") as f:
+            writer = csv.writer(f)
+            writer.writerow(columns)
+            for row in rows:
+                writer.writerow([_csv_cell(row.get(c)) for c in columns])
+
+    atomic_write(out / SUMMARY_CSV, fill)
     _write_summary_nc(rows, columns, out, sweep)
 
 
@@ -147,9 +150,7 @@ def _write_summary_nc(rows, columns, out: Path, sweep: Sweep | None) -> None:
                 "history": f"{datetime.now(timezone.utc).isoformat(timespec='seconds')} sloshsph sweep",
                 "base": sweep.base if sweep else "",
                 "varied": ", ".join(sweep.vary) if sweep else ""}
-    tmp = out / f".{SUMMARY_NC}.tmp"
-    ds.to_netcdf(tmp, engine="netcdf4")
-    os.replace(tmp, out / SUMMARY_NC)
+    atomic_write(out / SUMMARY_NC, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4"))
 
 
 def _metric_attrs(column: str, sweep: Sweep | None) -> tuple[str, str]:
