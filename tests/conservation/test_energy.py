@@ -23,7 +23,7 @@ G = 9.81
 L, H, AMP = 0.5, 0.2, 0.01
 
 
-def _model(cfg):
+def _simulation(cfg):
     """The model under the driver's watchdog (which counts wall crossings)."""
     from sloshsph.driver import Simulation
 
@@ -54,7 +54,7 @@ def _wave_energy(cfg):
 
 def _history(cfg, periods, per_period=20):
     """(t, E(t) - E(0)) / E_wave sampled per_period times a period."""
-    sim = _model(cfg)
+    sim = _simulation(cfg)
     d = sim.derived
     t_end, interval = periods * d.period, d.period / per_period
     out = [(0.0, _energy(sim))]
@@ -75,8 +75,8 @@ def test_initial_wave_energy_is_rho_g_a2_L_over_4():
     # sum m g y = rho g int (H + eta)^2/2 dx exactly, so E(0) - E(flat) is E_wave plus the
     # hydrostatic compression's share (g H/c0^2 = 0.25 %); measured 1.005 E_wave.
     cfg = _config(8)
-    flat = _model(_config(8, amplitude=0.0))
-    ratio = (_energy(_model(cfg)) - _energy(flat)) / _wave_energy(cfg)
+    flat = _simulation(_config(8, amplitude=0.0))
+    ratio = (_energy(_simulation(cfg)) - _energy(flat)) / _wave_energy(cfg)
     assert abs(ratio - 1.0) < 0.01, ratio
 
 

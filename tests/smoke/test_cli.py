@@ -6,7 +6,6 @@ command's contract (arguments, defaults, error mapping) in milliseconds.
 
 from __future__ import annotations
 
-import sys
 import tomllib
 import types
 from pathlib import Path

@@ -151,7 +151,6 @@ def _drive(folder: Path, sim, outputs, logger, summary: dict, quiet: bool,
     """Advance ``sim`` to its end with outputs, progress and checkpoints; record how it
     ended in summary.json; raise SimulationError, OutputError or KeyboardInterrupt unless
     it completed."""
-    cfg = sim.cfg
     d = sim.derived
     wall0 = time.perf_counter()
 

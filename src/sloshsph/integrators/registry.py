@@ -15,6 +15,8 @@ from typing import Callable
 
 import numpy as np
 
+from ..registry import Registry
+
 State = tuple[np.ndarray, ...]
 Rates = Callable[[float, State], State]
 Step = Callable[[Rates, float, State, float, State], State]
@@ -31,29 +33,14 @@ class Integrator:
     description: str
 
 
-_INTEGRATORS: dict[str, Integrator] = {}
+_INTEGRATORS = Registry("integrator")
 
 
 def register_integrator(name: str, *, stages: int, courant_limit: float, description: str):
     """Decorator: register ``step`` under ``name``."""
-
-    def add(step: Step) -> Step:
-        if name in _INTEGRATORS:
-            raise ValueError(f"integrator {name!r} is registered twice")
-        _INTEGRATORS[name] = Integrator(name, step, stages, courant_limit, description)
-        return step
-
-    return add
+    return _INTEGRATORS.decorator(
+        name, lambda step: Integrator(name, step, stages, courant_limit, description))
 
 
-def names() -> tuple[str, ...]:
-    """The registered integrators' names, in registration order."""
-    return tuple(_INTEGRATORS)
-
-
-def get_integrator(name: str) -> Integrator:
-    """The integrator registered as ``name``; KeyError listing the registered ones."""
-    try:
-        return _INTEGRATORS[name]
-    except KeyError:
-        raise KeyError(f"unknown integrator {name!r}; registered: {', '.join(names())}") from None
+names = _INTEGRATORS.names
+get_integrator = _INTEGRATORS.get

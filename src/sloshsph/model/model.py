@@ -26,14 +26,15 @@ from .initial import initial_state, tank_motion
 
 @dataclass
 class StepReport:
-    """What one step saw, for the watchdog: max|u| and max|a| at its start (m/s, m/s^2),
+    """What one step saw, for the watchdog: max|u| and max|a| at its start (m/s, m/s^2)
+    and the squared accelerations |a|^2 themselves (a reference, no copy),
     the dynamic step M14 chose before landing on ``t_limit`` (s), the acoustic step
     courant h/c0 (s), how many particles the safety net mirrored back, which ones had
     crossed a wall, and whether the step outran the neighbour skin (a forced rebuild)."""
 
     umax: float = 0.0
     amax: float = 0.0
-    amax_particle: int = 0
+    accel2: np.ndarray | None = None
     dt_dynamic: float = math.inf
     dt_acoustic: float = math.inf
     mirrored: int = 0
@@ -109,8 +110,7 @@ class Model:
         self.t = t_limit if n_left <= 1 else self.t + dt
         self.steps += 1
         self.dt = dt
-        self.last_step = StepReport(umax=umax, amax=amax, amax_particle=int(np.argmax(a2)),
-                                    dt_dynamic=dt_dynamic,
+        self.last_step = StepReport(umax=umax, amax=amax, accel2=a2, dt_dynamic=dt_dynamic,
                                     dt_acoustic=courant * d.h / d.c0, mirrored=mirrored,
                                     crossed=crossed, forced_rebuild=forced_rebuild)
         self._fresh_neighbourhood = False

@@ -12,31 +12,13 @@ from __future__ import annotations
 
 from typing import Any, Callable
 
+from ..registry import Registry
+
 Builder = Callable[[Any, Any, Any], Any]
 
-_SCHEMES: dict[str, Builder] = {}
+_SCHEMES = Registry("scheme")
 
-
-def register_scheme(name: str):
-    """Decorator: register a scheme builder under ``name``."""
-
-    def add(build: Builder) -> Builder:
-        if name in _SCHEMES:
-            raise ValueError(f"scheme {name!r} is registered twice")
-        _SCHEMES[name] = build
-        return build
-
-    return add
-
-
-def names() -> tuple[str, ...]:
-    """The registered schemes' names, in registration order."""
-    return tuple(_SCHEMES)
-
-
-def get_scheme(name: str) -> Builder:
-    """The builder registered as ``name``; KeyError listing the registered ones."""
-    try:
-        return _SCHEMES[name]
-    except KeyError:
-        raise KeyError(f"unknown scheme {name!r}; registered: {', '.join(names())}") from None
+#: decorator: register a scheme builder under ``name``
+register_scheme = _SCHEMES.decorator
+names = _SCHEMES.names
+get_scheme = _SCHEMES.get
