@@ -1,0 +1,96 @@
+"""Does a long forced run at the lowest filling hold its bore? (issue 14)
+
+Runs a case in memory and prints, for each forcing period, the maximum of eta at a probe
+(default 5 cm from the left wall) and its phase, plus the wall crossings the safety net
+mirrored back, max|u|/c0 and the density range. Window k is [(k + 1/4) T, (k + 5/4) T),
+so a bore arriving near the period's end keeps one window (its phase reads 0.25-1.25).
+
+    python validation/long_bore.py bouscasse2013 --ppd 6 --periods 11 \
+        --set numerics.viscosity_alpha=0.0 --threads 1
+
+Time: about 6 min for 11 periods at 6 per depth on one core (2026 laptop-class CPU).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from sloshsph.config import load_config, parse_set_options
+from sloshsph.driver import Schedule, Simulation
+
+
+class ProbeRecord:
+    """eta at one x every ``interval`` seconds."""
+
+    def __init__(self, x: float, interval: float):
+        self.x = np.array([x])
+        self.schedule = Schedule(interval)
+        self.t: list[float] = []
+        self.eta: list[float] = []
+
+    def sample(self, sim) -> None:
+        self.t.append(sim.t)
+        self.eta.append(float(sim.model.surface_heights(self.x)[0] - sim.derived.fill_depth))
+
+
+def per_period(t, eta, period):
+    """(maxima, phases) per window [(k + 1/4) T, (k + 5/4) T)."""
+    t, eta = np.asarray(t), np.asarray(eta)
+    maxima, phases = [], []
+    k = 0
+    while (k + 1.25) * period <= t[-1] + 1e-9:
+        w = (t >= (k + 0.25) * period) & (t < (k + 1.25) * period)
+        i = int(np.argmax(np.where(w, eta, -np.inf)))
+        maxima.append(float(eta[i]))
+        phases.append(float(t[i] / period - k))
+        k += 1
+    return maxima, phases
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("case", nargs="?", default="bouscasse2013")
+    ap.add_argument("--ppd", type=int, default=None, help="particles per depth")
+    ap.add_argument("--periods", type=float, default=11.0)
+    ap.add_argument("--probe", type=float, default=0.05, help="m from the left wall")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--json", default=None, help="also write the result here")
+    args = ap.parse_args(argv)
+    over = parse_set_options(args.set)
+    over.update({"run.periods": args.periods, "run.threads": args.threads,
+                 "probes.x": [args.probe]})
+    if args.ppd:
+        over["numerics.particles_per_depth"] = args.ppd
+    cfg = load_config(args.case, overrides=over)
+    rec = ProbeRecord(args.probe, cfg.probes.interval)
+    sim = Simulation.from_config(cfg, outputs=[rec])
+    wall = time.perf_counter()
+    sim.run_until(sim.derived.duration)
+    wall = time.perf_counter() - wall
+    maxima, phases = per_period(rec.t, rec.eta, sim.derived.period)
+    d = sim.diagnostics
+    result = dict(case=args.case, set=args.set, ppd=args.ppd, n=int(sim.state.n),
+                  period=sim.derived.period, maxima=maxima, phases=phases,
+                  crossings=int(d.reflected), crossings_per_particle=d.reflected / sim.state.n,
+                  max_u_over_c0=d.max_u_over_c0, density=[d.rho_min, d.rho_max],
+                  steps=sim.steps, wall_s=wall)
+    print(f"{args.case} {' '.join(args.set)} ppd={args.ppd} n={result['n']} "
+          f"T={result['period']:.4f} s wall={wall:.0f} s")
+    print("period  max(m)   phase(T)")
+    for k, (m, p) in enumerate(zip(maxima, phases)):
+        print(f"{k:6d}  {m:.4f}   {p:.3f}")
+    print(f"crossings {d.reflected} ({result['crossings_per_particle']:.2f} per particle), "
+          f"max|u|/c0 {d.max_u_over_c0:.3f}, density {d.rho_min:.0f}-{d.rho_max:.0f}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=1)
+    return result
+
+
+if __name__ == "__main__":
+    main()
