@@ -37,6 +37,30 @@ class ProbeRecord:
         self.eta.append(float(sim.model.surface_heights(self.x)[0] - sim.derived.fill_depth))
 
 
+class CrossingLog:
+    """Callback: wall crossings mirrored back by the safety net, by wall and by period
+    (the wall is the one nearest to the mirrored position)."""
+
+    WALLS = ("left", "right", "floor", "top")
+
+    def __init__(self, period: float):
+        self.period = period
+        self.counts: dict[int, dict[str, int]] = {}
+
+    def __call__(self, sim) -> None:
+        crossed = sim.model.last_step.crossed
+        if crossed is None or not crossed.any():
+            return
+        s = sim.state
+        idx = np.flatnonzero(crossed)
+        length, height = sim.cfg.tank.length, sim.cfg.tank.height
+        dist = np.stack([s.x[idx], length - s.x[idx], s.y[idx], height - s.y[idx]])
+        k = int(sim.t // self.period)
+        row = self.counts.setdefault(k, dict.fromkeys(self.WALLS, 0))
+        for w in np.argmin(dist, axis=0):
+            row[self.WALLS[w]] += 1
+
+
 def per_period(t, eta, period):
     """(maxima, phases) per window [(k + 1/4) T, (k + 5/4) T)."""
     t, eta = np.asarray(t), np.asarray(eta)
@@ -68,7 +92,8 @@ def main(argv=None) -> dict:
         over["numerics.particles_per_depth"] = args.ppd
     cfg = load_config(args.case, overrides=over)
     rec = ProbeRecord(args.probe, cfg.probes.interval)
-    sim = Simulation.from_config(cfg, outputs=[rec])
+    crossings = CrossingLog(cfg.derived().period)
+    sim = Simulation.from_config(cfg, outputs=[rec], callbacks=[crossings])
     wall = time.perf_counter()
     sim.run_until(sim.derived.duration)
     wall = time.perf_counter() - wall
@@ -78,12 +103,14 @@ def main(argv=None) -> dict:
                   period=sim.derived.period, maxima=maxima, phases=phases,
                   crossings=int(d.reflected), crossings_per_particle=d.reflected / sim.state.n,
                   max_u_over_c0=d.max_u_over_c0, density=[d.rho_min, d.rho_max],
+                  crossings_by_period={k: v for k, v in sorted(crossings.counts.items())},
                   steps=sim.steps, wall_s=wall)
     print(f"{args.case} {' '.join(args.set)} ppd={args.ppd} n={result['n']} "
           f"T={result['period']:.4f} s wall={wall:.0f} s")
-    print("period  max(m)   phase(T)")
+    print("period  max(m)   phase(T)   crossings (left right floor top) in [kT, (k+1)T)")
     for k, (m, p) in enumerate(zip(maxima, phases)):
-        print(f"{k:6d}  {m:.4f}   {p:.3f}")
+        c = crossings.counts.get(k, dict.fromkeys(CrossingLog.WALLS, 0))
+        print(f"{k:6d}  {m:.4f}   {p:.3f}      {' '.join(str(c[w]) for w in CrossingLog.WALLS)}")
     print(f"crossings {d.reflected} ({result['crossings_per_particle']:.2f} per particle), "
           f"max|u|/c0 {d.max_u_over_c0:.3f}, density {d.rho_min:.0f}-{d.rho_max:.0f}")
     if args.json:
