@@ -21,6 +21,7 @@ import numpy as np
 
 from sloshsph.config import load_config, parse_set_options
 from sloshsph.driver import Schedule, Simulation
+from sloshsph.errors import SimulationError
 
 
 class ProbeRecord:
@@ -95,7 +96,11 @@ def main(argv=None) -> dict:
     crossings = CrossingLog(cfg.derived().period)
     sim = Simulation.from_config(cfg, outputs=[rec], callbacks=[crossings])
     wall = time.perf_counter()
-    sim.run_until(sim.derived.duration)
+    failure = None
+    try:
+        sim.run_until(sim.derived.duration)
+    except SimulationError as exc:  # report the periods before it, and why it stopped
+        failure = str(exc)
     wall = time.perf_counter() - wall
     maxima, phases = per_period(rec.t, rec.eta, sim.derived.period)
     d = sim.diagnostics
@@ -104,7 +109,7 @@ def main(argv=None) -> dict:
                   crossings=int(d.reflected), crossings_per_particle=d.reflected / sim.state.n,
                   max_u_over_c0=d.max_u_over_c0, density=[d.rho_min, d.rho_max],
                   crossings_by_period={k: v for k, v in sorted(crossings.counts.items())},
-                  steps=sim.steps, wall_s=wall)
+                  steps=sim.steps, wall_s=wall, failure=failure)
     print(f"{args.case} {' '.join(args.set)} ppd={args.ppd} n={result['n']} "
           f"T={result['period']:.4f} s wall={wall:.0f} s")
     print("period  max(m)   phase(T)   crossings (left right floor top) in [kT, (k+1)T)")
@@ -113,6 +118,8 @@ def main(argv=None) -> dict:
         print(f"{k:6d}  {m:.4f}   {p:.3f}      {' '.join(str(c[w]) for w in CrossingLog.WALLS)}")
     print(f"crossings {d.reflected} ({result['crossings_per_particle']:.2f} per particle), "
           f"max|u|/c0 {d.max_u_over_c0:.3f}, density {d.rho_min:.0f}-{d.rho_max:.0f}")
+    if failure:
+        print(f"stopped by the watchdog: {failure}")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(result, f, indent=1)
