@@ -8,6 +8,11 @@ so a bore arriving near the period's end keeps one window (its phase reads 0.25-
     python validation/long_bore.py bouscasse2013 --ppd 6 --periods 11 \
         --set numerics.viscosity_alpha=0.0 --threads 1
 
+or, for a run folder written by ``sloshsph run`` (its probes.nc and summary.json; the
+crossings are then the total only):
+
+    python validation/long_bore.py --run runs/bouscasse2013
+
 Time: about 6 min for 11 periods at 6 per depth on one core (2026 laptop-class CPU).
 """
 
@@ -76,6 +81,47 @@ def per_period(t, eta, period):
     return maxima, phases
 
 
+def steadiness(maxima, phases, first=3) -> dict:
+    """Issue 14's criteria from window ``first`` on: the largest deviation of the maxima
+    from their median (fraction of it) and of the phases from theirs (periods)."""
+    m, p = np.asarray(maxima[first:]), np.asarray(phases[first:])
+    if m.size == 0:
+        return {}
+    med = float(np.median(m))
+    return dict(median=med, max_rel_dev=float(np.max(np.abs(m - med)) / med),
+                phase_median=float(np.median(p)),
+                max_phase_dev=float(np.max(np.abs(p - np.median(p)))))
+
+
+def from_run(path, probe) -> dict:
+    """The same figures from a run folder."""
+    from sloshsph.io.runhandle import open_run
+
+    h = open_run(path)
+    ds = h.probes
+    period = float(ds.attrs["period"])
+    xs = ds["probe_x"].values
+    k = int(np.argmin(np.abs(xs - probe)))
+    t = ds["time"].values
+    eta = ds["eta"].values[k]
+    maxima, phases = per_period(t, eta, period)
+    summ = h.summary
+    n = int(summ.get("n_fluid", 0)) or None
+    crossings = summ.get("particles_reflected")
+    result = dict(run=str(path), probe=float(xs[k]), period=period, maxima=maxima,
+                  phases=phases, crossings=crossings, n=n,
+                  crossings_per_particle=(crossings / n if crossings is not None and n
+                                          else None),
+                  steadiness=steadiness(maxima, phases), status=summ.get("status"))
+    print(f"{path}: probe x = {xs[k]:.3f} m, T = {period:.4f} s, status {result['status']}")
+    print("window  max(m)   phase(T)")
+    for i, (m, p) in enumerate(zip(maxima, phases)):
+        print(f"{i:6d}  {m:.4f}   {p:.3f}")
+    print(f"steady from window 3: {result['steadiness']}")
+    print(f"crossings {crossings} of {n} particles")
+    return result
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("case", nargs="?", default="bouscasse2013")
@@ -85,7 +131,14 @@ def main(argv=None) -> dict:
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--json", default=None, help="also write the result here")
+    ap.add_argument("--run", default=None, help="analyse this run folder instead of running")
     args = ap.parse_args(argv)
+    if args.run:
+        result = from_run(args.run, args.probe)
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump(result, f, indent=1)
+        return result
     over = parse_set_options(args.set)
     over.update({"run.periods": args.periods, "run.threads": args.threads,
                  "probes.x": [args.probe]})
@@ -109,7 +162,8 @@ def main(argv=None) -> dict:
                   crossings=int(d.reflected), crossings_per_particle=d.reflected / sim.state.n,
                   max_u_over_c0=d.max_u_over_c0, density=[d.rho_min, d.rho_max],
                   crossings_by_period={k: v for k, v in sorted(crossings.counts.items())},
-                  steps=sim.steps, wall_s=wall, failure=failure)
+                  steps=sim.steps, wall_s=wall, failure=failure,
+                  steadiness=steadiness(maxima, phases))
     print(f"{args.case} {' '.join(args.set)} ppd={args.ppd} n={result['n']} "
           f"T={result['period']:.4f} s wall={wall:.0f} s")
     print("period  max(m)   phase(T)   crossings (left right floor top) in [kT, (k+1)T)")
@@ -118,6 +172,7 @@ def main(argv=None) -> dict:
         print(f"{k:6d}  {m:.4f}   {p:.3f}      {' '.join(str(c[w]) for w in CrossingLog.WALLS)}")
     print(f"crossings {d.reflected} ({result['crossings_per_particle']:.2f} per particle), "
           f"max|u|/c0 {d.max_u_over_c0:.3f}, density {d.rho_min:.0f}-{d.rho_max:.0f}")
+    print(f"steady from window 3: {result['steadiness']}")
     if failure:
         print(f"stopped by the watchdog: {failure}")
     if args.json:

@@ -1,5 +1,7 @@
 """Energy of a first-mode standing wave in a closed tank (docs/method.md, M1, M6, M9, M10).
 
+The pair scheme's balance, so particle shifting (M16, a move without a force) is off.
+
 E = sum m (u^2 + v^2)/2 + sum m g y + sum m e(rho), with e the elastic energy per unit mass
 of the weakly compressible fluid: de = (p/rho^2) drho with p = c0^2 (rho - rho0) (M1)
 integrates to e = c0^2 (ln(rho/rho0) + rho0/rho - 1). Drifts are measured against the
@@ -99,7 +101,12 @@ def test_inviscid_free_decay_conserves_energy():
     # symmetric momentum sum, the two are not adjoint, and without dissipation the energy
     # grows: measured +4.6 % E_wave at T/4, +26 E_wave at 1.5 T, a density watchdog stop at
     # 1.8 T. The default scheme relies on its viscosity and delta-SPH.)
-    cfg = _config(12, viscosity_alpha=0.0, filter="none", mls_condition_max=1.0)
+    # Particle shifting (M16) is off: it moves particles without a force, so it is not
+    # part of this pair balance (a column settling by 1e-4 dx changes sum m g y by more
+    # than E_wave); its effect on the wave is checked on the amplitude itself
+    # (tests/validation/test_free_decay.py).
+    cfg = _config(12, viscosity_alpha=0.0, filter="none", mls_condition_max=1.0,
+                  shifting="none")
     t, de, _ = _history(cfg, 2.0)
     assert t.size == 41
     assert np.abs(de).max() < 0.07, (de.min(), de.max())
@@ -116,7 +123,10 @@ def test_default_scheme_never_gains_energy():
     # a standing wave's energy, exp(-4 nu k^2 t), predicts 62 % lost in three periods;
     # measured 54 % (12 particles per depth: 47 % predicted, 43 % measured). Accepted
     # 0.6-1.2 times the prediction: the viscous loss is neither missing nor doubled.
-    cfg = _config(8)
+    # Without particle shifting, for the reason given in the inviscid test: with it the
+    # shift's own change of sum m g y (measured -0.35 E_wave over these three periods, a
+    # mean displacement of 0.002 dx) swamps the balance; the amplitude is checked instead.
+    cfg = _config(8, shifting="none")
     t, de, sim = _history(cfg, 3.0)
     assert de[1:].max() < 0.01, de[1:].max()
     assert np.diff(de).max() < 0.01, np.diff(de).max()

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from sloshsph import integrators
+from sloshsph.analysis.periods import period_maxima
 
 from sloshsph.theory import natural_frequency, standing_wave_frequency
 from simruns import simulate, zero_crossing_period
@@ -35,3 +36,27 @@ def test_first_mode_period(integrator):
     # the wave starts at the right amplitude (left wall crest a) and the two walls oppose
     assert abs(eta[0, 0] - A0 * np.cos(np.pi * 0.02)) < 0.25 * sim.derived.dx
     assert np.corrcoef(eta[:, 0], eta[:, 1])[0, 1] < -0.9
+
+
+def test_shifting_does_not_damp_the_wave():
+    # Particle shifting (M16, the default) moves particles without a force; it must not
+    # add damping of its own. Tank L = 0.5 m, H = 0.2 m, a = 0.01 m, 8 per depth, five
+    # periods: the per-period maximum at the wall falls from 9.22 to 5.57 mm without
+    # shifting and from 9.19 to 5.49 mm with it (C = 1), 1.7 % more decay. Accepted: up
+    # to 10 % more decay than without (the decay itself is the viscosity's, Lamb's
+    # exp(-2 nu k^2 t), and numerical).
+    over = {"tank.length": 0.5, "tank.fill_depth": 0.2, "tank.height": 0.5,
+            "initial.standing_wave_amplitude": 0.01, "numerics.particles_per_depth": 8,
+            "probes.x": [0.025]}
+    from sloshsph.config import load_config
+
+    period = load_config("still", overrides=over).derived().period
+    decay = {}
+    for mode in ("none", "fickian"):
+        _, rec = simulate("still", {**over, "numerics.shifting": mode}, 6 * period, [0.025],
+                          0.002)
+        t, eta, _, _ = rec.arrays()
+        maxima = period_maxima(t, eta[:, 0], period, t0=-0.25 * period)[1:]
+        decay[mode] = 1.0 - maxima[-1] / maxima[0]
+    assert 0.3 < decay["none"] < 0.5, decay  # measured 0.396: the yardstick itself
+    assert decay["fickian"] <= 1.1 * decay["none"], decay

@@ -185,6 +185,12 @@ class NumericsConfig(_Section):
     )
     delta: float = Field(0.1, ge=0, le=1, description='1, delta-SPH coefficient of the "delta" filter (M10)')
     filter_interval: int = Field(1, ge=1, description="steps; with filter = \"mls\": re-initialise density every this many steps (1: the paper's 'at each time step')")
+    shifting: Literal["none", "fickian"] = Field(
+        "fickian", description='particle shifting: "fickian" moves particles down the concentration gradient, tangentially at the free surface (delta+-SPH, docs/method.md M16), or "none"'
+    )
+    shifting_coefficient: float = Field(
+        1.0, gt=0, le=10, description="1, C of M16: shift = C (U_max dt/h)(2h)^2 sum ..."
+    )
     filter_condition_max: float = Field(
         20.0, ge=1, description="1, the density filter (mls) and the delta gradient use MLS up to this condition number, Shepard/no correction beyond (the surface layer has about 6)"
     )

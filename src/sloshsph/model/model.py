@@ -20,6 +20,7 @@ from ..errors import SimulationError
 from ..integrators import dynamic_time_step, get_integrator
 from ..physics.eos import pressure_from_density
 from ..physics.ghosts import reflect_into_tank
+from ..physics.shifting import clamp_shift, shift_scale
 from ..schemes import get_scheme
 from .initial import initial_state, tank_motion
 
@@ -99,6 +100,14 @@ class Model:
         n_left = math.ceil((t_limit - self.t) / dt_dynamic - 1e-3)
         dt = (t_limit - self.t) / max(n_left, 1)
         x, y, u, v, lj = self.integrator.step(self.rates, self.t, st, dt, k1)
+        n = self.cfg.numerics
+        if n.shifting != "none":
+            # M16 from the step's first evaluation, never more than the step's largest
+            # advection; the fields are not corrected (the shift is that small)
+            shift = shift_scale(n.shifting_coefficient, d.h, umax, dt) * self.scheme.shift_direction
+            clamp_shift(shift, umax * dt)
+            x = x + shift[:, 0]
+            y = y + shift[:, 1]
         length, height = self.cfg.tank.length, self.cfg.tank.height
         crossed = (x < 0.0) | (x > length) | (y < 0.0) | (y > height)
         mirrored = reflect_into_tank(x, y, u, v, length, height)
@@ -114,7 +123,6 @@ class Model:
                                     dt_acoustic=courant * d.h / d.c0, mirrored=mirrored,
                                     crossed=crossed, forced_rebuild=forced_rebuild)
         self._fresh_neighbourhood = False
-        n = self.cfg.numerics
         if n.filter == "mls" and self.steps % n.filter_interval == 0:
             s.logj = self.scheme.filtered_logj(x, y, u, v, lj, self.motion.body_force(self.t))
             self._fresh_neighbourhood = True

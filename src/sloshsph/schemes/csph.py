@@ -24,12 +24,14 @@ from ..physics.kernels import Kernel, get_kernel, kernel_from_pair, kernel_pair,
 from ..physics.mls import condition_number, mls_weight, sym3_inverse
 from ..physics.neighbours import Grid, build_cells, cell_of, verlet_list
 from ..physics.pair import delta_psi, viscosity_pi
+from ..physics.shifting import shifting_pass, sym2_min_eigenvalue
 from .registry import register_scheme
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
 def moments_pass(nf, x, y, dv, msum, h, kind, kappa_max, kappa_filter, nstart, nidx,
-                 shep, binv, set_a, kappa, rho_m8, delta, rho, grad_rho, pair_s):
+                 shep, binv, set_a, kappa, rho_m8, delta, rho, grad_rho, pair_s,
+                 surface, lam, nrm):
     """Pass 1 for each fluid particle i (sums over fluid and ghosts, self included).
 
     M4: c_i = sum_k W_ik dV_k. M5: scaled moment matrix A_i and its inverse, kappa_i;
@@ -53,6 +55,11 @@ def moments_pass(nf, x, y, dv, msum, h, kind, kappa_max, kappa_filter, nstart, n
     L_i is near singular (condition number above kappa_filter: a splash particle with a
     handful of neighbours) the gradient is set to zero, the plain Molteni-Colagrossi term.
 
+    With ``surface`` the same matrix L_i^-1 = sum_j grad W_ij (x) (x_j - x_i) dV_j gives the
+    surface indicator of M16, ``lam[i]`` = its smallest eigenvalue (about 1 inside, 0.5 on
+    the free surface, ghosts completing the kernel at the walls), and ``nrm[i]`` the
+    outward unit normal -L_i sum_j grad W_ij dV_j / |.| (zero where that sum vanishes).
+
     The kernel of every listed pair is evaluated here once (``kernel_pair``) and kept as
     one number per pair in ``pair_s`` (0 outside the support and for r = 0), from which
     pass 2 rebuilds W_ij and F_ij = -W'(r)/r cheaply: one float per pair keeps the memory
@@ -69,6 +76,8 @@ def moments_pass(nf, x, y, dv, msum, h, kind, kappa_max, kappa_filter, nstart, n
         l11 = 0.0
         grx = 0.0
         gry = 0.0
+        gcx = 0.0
+        gcy = 0.0
         a00 = 0.0
         a01 = 0.0
         a02 = 0.0
@@ -87,18 +96,19 @@ def moments_pass(nf, x, y, dv, msum, h, kind, kappa_max, kappa_filter, nstart, n
             pair_s[kk] = sij if r2 > 0.0 else 0.0
             if wij == 0.0:
                 continue
-            if delta:
-                if r2 > 0.0:
-                    f = fij * dv[j]  # grad_i W_ij dV_j = f (x_j - x_i)
-                    gxv = f * dxj
-                    gyv = f * dyj
-                    l00 += gxv * dxj
-                    l01 += gxv * dyj
-                    l10 += gyv * dxj
-                    l11 += gyv * dyj
-                    drho = rho[j] - rhoi
-                    grx += drho * gxv
-                    gry += drho * gyv
+            if (delta or surface) and r2 > 0.0:
+                f = fij * dv[j]  # grad_i W_ij dV_j = f (x_j - x_i)
+                gxv = f * dxj
+                gyv = f * dyj
+                l00 += gxv * dxj
+                l01 += gxv * dyj
+                l10 += gyv * dxj
+                l11 += gyv * dyj
+                gcx += gxv
+                gcy += gyv
+                drho = rho[j] - rhoi
+                grx += drho * gxv
+                gry += drho * gyv
             wv = wij * dv[j]
             sx = dxj * inv_h
             sy = dyj * inv_h
@@ -138,6 +148,22 @@ def moments_pass(nf, x, y, dv, msum, h, kind, kappa_max, kappa_filter, nstart, n
             else:
                 grad_rho[i, 0] = 0.0
                 grad_rho[i, 1] = 0.0
+        if surface:
+            lam[i] = sym2_min_eigenvalue(l00, 0.5 * (l01 + l10), l11)
+            det = l00 * l11 - l01 * l10
+            if det != 0.0:
+                nx = -(l11 * gcx - l01 * gcy) / det
+                ny = -(-l10 * gcx + l00 * gcy) / det
+            else:
+                nx = -gcx
+                ny = -gcy
+            norm = math.sqrt(nx * nx + ny * ny)
+            if norm > 0.0:
+                nrm[i, 0] = nx / norm
+                nrm[i, 1] = ny / norm
+            else:
+                nrm[i, 0] = 0.0
+                nrm[i, 1] = 0.0
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
@@ -323,7 +349,8 @@ class CSPH:
     def __init__(self, *, kernel: Kernel, h: float, length: float, height: float, rho0: float,
                  c0: float, viscosity_alpha: float, kappa_max: float, mass: np.ndarray,
                  dv0: np.ndarray, filter_condition_max: float = 20.0, skin: float | None = None,
-                 delta: float = 0.0, mls_momentum: bool = True):
+                 delta: float = 0.0, mls_momentum: bool = True, shifting: bool = False,
+                 dx: float | None = None):
         self.kernel = kernel
         self.h = float(h)
         self.support = kernel.support(h)
@@ -339,6 +366,11 @@ class CSPH:
         self.delta = float(delta)
         self.delta_coef = self.delta * self.h * self.c0
         self.mls_momentum = bool(mls_momentum)
+        # particle shifting (M16): its direction is taken from the first evaluation of a
+        # step (the state at the step's start), the model scales and applies it
+        self.shifting = bool(shifting)
+        self.dx = float(np.sqrt(dv0.mean())) if dx is None else float(dx)
+        self.w_dx = kernel_w(kernel.kind, self.dx, self.h)  # W(dx) of M16's anti-clustering term
         self.mass = mass
         self.dv0 = dv0
         reach = self.support + self.skin
@@ -352,6 +384,8 @@ class CSPH:
         self.kappa = np.empty(nf)
         self.rho_m8 = np.empty(nf)
         self.grad_rho = np.zeros((nf, 2))
+        self.nrm = np.zeros((nf, 2))
+        self.shift_direction = np.zeros((nf, 2))
         self.pair_s = np.empty(0)
         self.last: Neighbourhood | None = None
         self._reuse = False
@@ -370,6 +404,7 @@ class CSPH:
         self.parent = np.empty(cap, dtype=np.int64)
         self.kind = np.empty(cap, dtype=np.int64)
         self.agrad = np.zeros((cap, 2))
+        self.alam = np.ones(cap)
 
     def begin_step(self) -> None:
         """The next evaluation rebuilds the neighbour structure; later ones reuse it."""
@@ -404,6 +439,7 @@ class CSPH:
         rho = self.mass / dv
         p = pressure_from_density(rho, self.rho0, self.c0)
         fresh = self._structure is None or not self._reuse
+        self._fresh = fresh
         ng = self._build(x, y) if fresh else self._structure[0]
         nt = nf + ng
         for dst, src in ((self.ax, x), (self.ay, y), (self.au, u), (self.av, v), (self.ap, p),
@@ -438,13 +474,15 @@ class CSPH:
                      self.kernel.kind, self.kappa_max, self.kappa_filter, nbh.nstart, nbh.nidx,
                      self.shep, self.binv, self.set_a, self.kappa, self.rho_m8,
                      self.delta > 0.0, self.arho[:nbh.n_total], self.grad_rho,
-                     self.pair_s)
+                     self.pair_s, self.shifting, self.alam, self.nrm)
 
     def rates(self, x, y, u, v, logj, body_force):
         """Full right-hand side; returns (du/dt, dv/dt, d lnJ/dt) for the fluid."""
         nbh = self.neighbourhood(x, y, u, v, logj, body_force)
         self.moments(nbh)
         nf, nt = nbh.n_fluid, nbh.n_total
+        if self.shifting and self._fresh:
+            self._shift_direction(nbh)
         shep = self.ashep[:nt]
         shep[:nf] = self.shep
         shep[nf:] = self.shep[self.parent[nf:nt]]
@@ -462,6 +500,14 @@ class CSPH:
                    nbh.nidx, dl, du, dvel, self.delta_coef, self.arho[:nt], agrad,
                    self.mls_momentum, self.pair_s)
         return du, dvel, dl
+
+    def _shift_direction(self, nbh: Neighbourhood) -> None:
+        """M16's vector without its factor, for the state of this evaluation."""
+        nf, nt = nbh.n_fluid, nbh.n_total
+        lam = self.alam[:nt]
+        lam[nf:] = lam[self.parent[nf:nt]]
+        shifting_pass(nf, nbh.x, nbh.y, nbh.dv, lam, self.nrm, nbh.nstart, nbh.nidx,
+                      self.pair_s, self.kernel.kind, self.h, self.w_dx, self.shift_direction)
 
     def filtered_logj(self, x, y, u, v, logj, body_force):
         """Spatial filter, docs/method.md §6 option 1: re-initialise density by M8 and
@@ -490,4 +536,5 @@ def build_csph(cfg, derived, state) -> CSPH:
                 viscosity_alpha=n.viscosity_alpha, kappa_max=n.mls_condition_max,
                 filter_condition_max=n.filter_condition_max,
                 delta=n.delta if n.filter == "delta" else 0.0,
-                mls_momentum=n.pressure_gradient == "mls", mass=state.mass, dv0=state.dv0)
+                mls_momentum=n.pressure_gradient == "mls", shifting=n.shifting != "none",
+                dx=derived.dx, mass=state.mass, dv0=state.dv0)
