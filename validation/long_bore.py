@@ -107,7 +107,7 @@ def from_run(path, probe) -> dict:
     maxima, phases = per_period(t, eta, period)
     summ = h.summary
     n = int(summ.get("n_fluid", 0)) or None
-    crossings = summ.get("particles_reflected")
+    crossings = summ.get("diagnostics", {}).get("particles_reflected")
     result = dict(run=str(path), probe=float(xs[k]), period=period, maxima=maxima,
                   phases=phases, crossings=crossings, n=n,
                   crossings_per_particle=(crossings / n if crossings is not None and n

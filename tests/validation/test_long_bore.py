@@ -2,10 +2,13 @@
 
 ``bouscasse2013`` (H/L = 0.03, A = 0.07 m, omega/omega1 = 1.231) at 4 particles per depth
 for 8 periods: the coarsest resolution the configuration allows, where the defect showed
-soonest. Without particle shifting the bore at 5 cm held 2-4 periods and then fell to
-about 0.44 of its height (maxima 0.043, 0.064, 0.050, 0.041, 0.029, 0.028, 0.028 m in
-windows 0-6; 4,345 wall crossings, 8.2 per particle), with shifting it holds (0.049,
-0.065, 0.069, 0.068, 0.068, 0.064, 0.063 m; phase 0.86-0.88 T from window 2; 68 crossings).
+soonest. The same run through ``python validation/long_bore.py bouscasse2013 --ppd 4
+--periods 8`` gives, in windows 0-6 at 5 cm: without particle shifting
+(``--set numerics.shifting='"none"'``) maxima 0.044, 0.063, 0.064, 0.048, 0.026, 0.024,
+0.025 m, phases 0.92-0.91 T then 1.02-1.03 T, 5,098 wall crossings (9.6 per particle,
+4,029 at the floor); with it (the default) 0.050, 0.070, 0.069, 0.062, 0.066, 0.067,
+0.063 m, phases 0.87-0.88 T from window 2, 78 crossings (8 at the floor). Every test
+below fails without the shift.
 """
 
 import numpy as np
@@ -44,8 +47,9 @@ def test_bore_height_is_steady_from_the_fourth_period(bore):
 
 
 def test_bore_does_not_collapse(bore):
-    # a collapsed run is steady too (0.028 m from window 4 without shifting): the late
-    # bore must keep 80 % of the height it reached in windows 1-2 (0.44 before the fix)
+    # a collapsed run is steady too (0.024-0.026 m from window 4 without shifting): the
+    # late bore must keep 80 % of the height it reached in windows 1-2 (0.39 before the
+    # fix, 0.92 after)
     _, maxima, _ = bore
     assert np.median(maxima[3:]) >= 0.8 * np.max(maxima[1:3]), maxima
 
@@ -58,8 +62,8 @@ def test_bore_phase_is_steady(bore):
 
 
 def test_wall_crossings_stay_rare(bore):
-    # 8.2 per particle before the fix, 0.13 after; a layer is one particle thick here, so
+    # 9.6 per particle before the fix, 0.15 after; a layer is one particle thick here, so
     # the 1 % target of the default resolution is not asked of this run: 0.25 per particle
-    # (twice the measured value) separates the two by a factor 30
+    # (1.7 times the measured value) separates the two by a factor 38
     sim, _, _ = bore
     assert sim.diagnostics.reflected / sim.state.n < 0.25
