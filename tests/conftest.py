@@ -6,6 +6,8 @@ the command line, checkpoints, kills and sweeps end to end).
 ``pytest -m "not slow"`` runs the fast layers only; ``make test`` runs everything.
 """
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -17,3 +19,19 @@ def pytest_collection_modifyitems(items):
     for item in items:
         if _VALIDATION in Path(item.path).parents:
             item.add_marker(pytest.mark.slow)
+
+
+# A few lines of a run in a child process, before any test: numba compiles the passes
+# once and writes its on-disk cache, so that every process of the session (this one and
+# the runs the smoke tests start and kill) executes the same cached machine code. Measured
+# in a fresh clone: without it, the passes this process compiled itself and the cached
+# ones a killed child ran differed in the last bits (probe heights 6.6e-12 apart after a
+# resume), which the exact-resume tests rightly flag; with a warm cache they agree.
+_WARM = ("import sloshsph; cfg = sloshsph.load_config('C47', {'numerics.particles_per_depth': 4, "
+         "'run.duration': 0.005, 'run.threads': 1, 'probes.interval': 0.001}); "
+         "from sloshsph.driver import Simulation; sim = Simulation.from_config(cfg); "
+         "sim.run_until(0.005); sim.model.surface_heights([0.05])")
+
+
+def pytest_sessionstart(session):
+    subprocess.run([sys.executable, "-c", _WARM], check=True, timeout=600)

@@ -323,7 +323,9 @@ CORRUPTIONS = {
 @FUZZ
 @given(flat=valid_flat(), data=st.data())
 def test_syntax_errors_name_the_line(tmp_path_factory, capsys, flat, data):
-    lines = _toml(flat).splitlines()
+    # TOML ends lines at "\n" only; str.splitlines also splits at "\x85", "\u2028", ...
+    # which a generated description may hold
+    lines = _toml(flat).split("\n")
     index = data.draw(st.sampled_from([i for i, line in enumerate(lines) if line.strip()]))
     how = data.draw(st.sampled_from(sorted(CORRUPTIONS) + ["duplicate"]))
     if how == "duplicate":  # a key or a table given twice: the error is at the second
