@@ -62,6 +62,12 @@ CANDIDATES: dict[str, dict] = {
                     "numerics.courant": 1.5},
     "wend15_C1.0": {"numerics.kernel": "wendland", "numerics.smoothing_ratio": 1.5,
                     "numerics.courant": 1.0},
+    "sympl_C0.25": {"numerics.integrator": "symplectic", "numerics.courant": 0.25},
+    "sympl_C0.5": {"numerics.integrator": "symplectic"},
+    "sympl_C0.8": {"numerics.integrator": "symplectic", "numerics.courant": 0.8},
+    "gauss133_C2.5": {"numerics.courant": 2.5},
+    "wend20_C2.0": {"numerics.kernel": "wendland", "numerics.smoothing_ratio": 2.0,
+                    "numerics.courant": 2.0},
     "noise_floor": {"tank.length": 1.0 + 1e-12},
 }
 
@@ -78,12 +84,15 @@ def run_one(name: str, overrides: dict, ppd: int, periods: float, threads: int) 
 
     out = OUT / f"{name}_ppd{ppd}"
     summary = out / "summary.json"
-    if summary.exists() and json.loads(summary.read_text()).get("status") == "finished":
+    if summary.exists() and json.loads(summary.read_text()).get("status") in ("completed", "failed"):
         return str(out)
     ov = {"run.periods": periods, "run.threads": threads, "output.snapshot_interval": 0.0,
           "numerics.particles_per_depth": ppd, "probes.interval": 0.005, **overrides}
     cfg = sloshsph.load_config("C47", overrides=ov)
-    sloshsph.run(cfg, out=out, overwrite=True, quiet=True)
+    try:
+        sloshsph.run(cfg, out=out, overwrite=True, quiet=True)
+    except sloshsph.SimulationError:
+        pass  # a failed (unstable) candidate: its summary says so, the table too
     return str(out)
 
 
@@ -189,7 +198,12 @@ def main(argv=None):
         paths[ref_name] = str(OUT / f"{ref_name}_ppd{args.ref_ppd}")
         paths.update({n: str(OUT / f"{n}_ppd{args.ppd}") for n in names
                       if (OUT / f"{n}_ppd{args.ppd}" / "summary.json").exists()})
-    rec = {n: probe(p) for n, p in paths.items()}
+    status = {n: json.loads((Path(p) / "summary.json").read_text())["status"]
+              for n, p in paths.items()}
+    failed = {n: s for n, s in status.items() if s != "completed"}
+    for n, s in failed.items():
+        print(f"{n}: {s} (left out of the table)")
+    rec = {n: probe(p) for n, p in paths.items() if n not in failed}
     costs: dict[str, list] = {n: [] for n in rec if n != ref_name}
     for _ in range(args.cost_repeats):  # alternate candidates: shared machine state
         for n in costs:

@@ -42,14 +42,18 @@ def test_the_configuration_selects_from_the_registries():
 
 
 @pytest.mark.parametrize("name", integrators.names())
-def test_every_integrator_is_exact_for_a_linear_ode(name):
-    """du/dt = -u over one step: every registered integrator of order >= 1 agrees with
-    exp(-dt) to its order (an error of a few dt^(order+1)); here dt = 0.01."""
+def test_every_integrator_follows_an_oscillator_to_its_order(name):
+    """The model's layout (x, y, u, v, ln J) with x'' = -x, y'' = -y and ln J' = -ln J over
+    one step dt = 0.01: every registered integrator (order >= 2) agrees with the exact
+    solution to a few dt^3."""
     step = integrators.get_integrator(name).step
-    u0 = (np.array([1.0]),)
+    s0 = tuple(np.array([a]) for a in (1.0, 0.0, 0.0, 1.0, 1.0))
 
     def rates(t, s):
-        return (-s[0],)
+        x, y, u, v, lj = s
+        return (u, v, -x, -y, -lj)
 
-    (u1,) = step(rates, 0.0, u0, 0.01, rates(0.0, u0))
-    assert abs(u1[0] - np.exp(-0.01)) < 1e-5
+    x, y, u, v, lj = step(rates, 0.0, s0, 0.01, rates(0.0, s0))
+    exact = (np.cos(0.01), np.sin(0.01), -np.sin(0.01), np.cos(0.01), np.exp(-0.01))
+    for a, b in zip((x, y, u, v, lj), exact):
+        assert abs(a[0] - b) < 1e-6

@@ -34,6 +34,7 @@ class Derived:
     nu: float = field(metadata={"doc": "m^2/s, equivalent kinematic viscosity alpha h c0/8"})
     reynolds: float = field(metadata={"doc": "1, sqrt(g H) H/nu"})
     duration: float = field(metadata={"doc": "s, simulated time"})
+    dt_acoustic: float = field(metadata={"doc": "s, time step where the acoustic limit of M14 binds, courant h/c0"})
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
@@ -76,6 +77,6 @@ def derive(cfg: Config) -> Derived:
     return Derived(
         fill_depth=depth, omega1=omega1, omega=omega, period=period,
         frequency_ratio=omega / omega1, dx=dx, h=h, support=support, c0=c0, nu=nu,
-        reynolds=reynolds, duration=duration,
+        reynolds=reynolds, duration=duration, dt_acoustic=n.courant * h / c0,
     )
 

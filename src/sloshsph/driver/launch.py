@@ -60,9 +60,14 @@ def run(cfg, out=None, overwrite: bool = False, quiet: bool = False):
         sim = Simulation.from_config(cfg)
         d = sim.derived
         atomic_write_text(folder / "config.toml", config_to_toml(cfg, derived_table(sim)))
+        n = cfg.numerics
         logger.info("sloshsph %s: case %s, %d fluid particles, dx = %.4g m, h = %.4g m, "
                     "c0 = %.4g m/s, duration %.4g s", __version__, cfg.name, sim.state.n, d.dx,
                     d.h, d.c0, d.duration)
+        logger.info("numerics: scheme %s, kernel %s (h/dx = %.3g), integrator %s at Courant "
+                    "%.3g (acoustic step %.4g s), filter %s, shifting %s", n.scheme, n.kernel,
+                    n.smoothing_ratio, n.integrator, n.courant, d.dt_acoustic, n.filter,
+                    n.shifting)
         outputs = make_outputs(folder, sim, None)
         summary = dict(status="running", version=__version__, case=cfg.name,
                        n_fluid=int(sim.state.n))

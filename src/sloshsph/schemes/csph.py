@@ -537,4 +537,13 @@ def build_csph(cfg, derived, state) -> CSPH:
                 filter_condition_max=n.filter_condition_max,
                 delta=n.delta if n.filter == "delta" else 0.0,
                 mls_momentum=n.pressure_gradient == "mls", shifting=n.shifting != "none",
-                dx=derived.dx, mass=state.mass, dv0=state.dv0)
+                dx=derived.dx, mass=state.mass, dv0=state.dv0,
+                skin=neighbour_skin(get_kernel(n.kernel).support(derived.h), derived.h,
+                                    n.courant))
+
+
+def neighbour_skin(support: float, h: float, courant: float) -> float:
+    """Skin of the neighbour lists: 0.1 support, or twice a step's largest displacement
+    at max|u| = 0.1 c0 (the watchdog's warning), C h / 10, where that is more (large
+    Courant numbers), so that one build serves a whole step (docs/method.md §C13)."""
+    return max(0.1 * support, 0.2 * courant * h)

@@ -1,0 +1,75 @@
+"""Time integrators and the dynamic step (docs/method.md §9, M14)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sloshsph import integrators
+from sloshsph.config import load_config
+from sloshsph.errors import ConfigError
+from sloshsph.integrators.timestep import dynamic_time_step
+
+
+def _oscillator(name, omega_dt, steps):
+    """|x| + |u| after ``steps`` steps of x'' = -x at dt = omega_dt (omega = 1), x(0) = 1."""
+    step = integrators.get_integrator(name).step
+    s = tuple(np.array([a]) for a in (1.0, 0.0, 0.0, 0.0, 0.0))
+
+    def rates(t, st):
+        x, y, u, v, lj = st
+        return (u, v, -x, -y, 0.0 * lj)
+
+    for k in range(steps):
+        s = step(rates, k * omega_dt, s, omega_dt, rates(k * omega_dt, s))
+    return abs(s[0][0]) + abs(s[2][0])
+
+
+@pytest.mark.parametrize("name", integrators.names())
+def test_stability_limit_on_the_imaginary_axis(name):
+    """Below the registered limit an undamped oscillator stays bounded over 2000 steps
+    (the symplectic scheme's invariant ellipse stretches as omega dt nears 2: |u| up to
+    1/sqrt(1 - (omega dt/2)^2) = 4.1 at 0.97 of it); 10 % above the limit it grows by
+    orders of magnitude within 100 steps (so the registered limit is the real one)."""
+    limit = integrators.get_integrator(name).courant_limit
+    assert _oscillator(name, 0.97 * limit, 2000) < 6.0
+    assert _oscillator(name, 1.1 * limit, 100) > 1e3
+
+
+@pytest.mark.parametrize("name, order", [("rk4", 4), ("symplectic", 2)])
+def test_order_of_accuracy(name, order):
+    """Halving dt divides the error after a fixed time (t = 2) by about 2^order."""
+    def err(n):
+        dt = 2.0 / n
+        step = integrators.get_integrator(name).step
+        s = tuple(np.array([a]) for a in (1.0, 0.0, 0.0, 0.0, 0.0))
+
+        def rates(t, st):
+            return (st[2], st[3], -st[0], -st[1], 0.0 * st[4])
+
+        for k in range(n):
+            s = step(rates, k * dt, s, dt, rates(k * dt, s))
+        return abs(s[0][0] - math.cos(2.0))
+
+    ratio = err(40) / err(80)
+    assert 2 ** order * 0.8 < ratio < 2 ** order * 1.25
+
+
+def test_courant_above_the_integrators_limit_is_refused():
+    with pytest.raises(ConfigError) as err:
+        load_config("C47", {"numerics.integrator": "symplectic", "numerics.courant": 2.5})
+    assert err.value.key == "numerics" and "stability limit 2" in str(err.value)
+    assert load_config("C47", {"numerics.courant": 2.5}).numerics.courant == 2.5  # rk4: 2.8
+
+
+def test_all_step_limits_scale_with_the_courant_number():
+    """M14: whichever limit binds, doubling C doubles the step; at C = 0.5 the force and
+    viscous limits are Monaghan's 0.25 sqrt(h/a) and 0.125 h^2/nu."""
+    kw = dict(h=0.01, c0=10.0, umax=0.0, nu=0.0)
+    for amax, nu in ((0.0, 0.0), (1e5, 0.0), (0.0, 1.0)):
+        a = dynamic_time_step(**{**kw, "nu": nu}, amax=amax, courant=0.5)
+        b = dynamic_time_step(**{**kw, "nu": nu}, amax=amax, courant=1.0)
+        assert b == pytest.approx(2 * a, rel=1e-12)
+    assert dynamic_time_step(**kw, amax=1e5, courant=0.5) == pytest.approx(0.25 * math.sqrt(0.01 / 1e5))
+    assert dynamic_time_step(h=0.01, c0=10.0, umax=0.0, amax=0.0, nu=1.0, courant=0.5) == \
+        pytest.approx(0.125 * 1e-4)
