@@ -31,7 +31,7 @@ from .registry import register_scheme
 @nb.njit(parallel=True, cache=True, fastmath=True)
 def moments_pass(nf, x, y, dv, msum, h, kind, kappa_max, kappa_filter, nstart, nidx,
                  shep, binv, set_a, kappa, rho_m8, delta, rho, grad_rho, pair_s,
-                 surface, lam, nrm):
+                 surface, lam, nrm, density):
     """Pass 1 for each fluid particle i (sums over fluid and ghosts, self included).
 
     M4: c_i = sum_k W_ik dV_k. M5: scaled moment matrix A_i and its inverse, kappa_i;
@@ -55,6 +55,8 @@ def moments_pass(nf, x, y, dv, msum, h, kind, kappa_max, kappa_filter, nstart, n
     L_i is near singular (condition number above kappa_filter: a splash particle with a
     handful of neighbours) the gradient is set to zero, the plain Molteni-Colagrossi term.
 
+    ``density`` False leaves ``rho_m8`` alone (M8 serves the "mls" filter only).
+
     With ``surface`` the same matrix L_i^-1 = sum_j grad W_ij (x) (x_j - x_i) dV_j gives the
     surface indicator of M16, ``lam[i]`` = its smallest eigenvalue (about 1 inside, 0.5 on
     the free surface, ghosts completing the kernel at the walls), and ``nrm[i]`` the
@@ -71,8 +73,7 @@ def moments_pass(nf, x, y, dv, msum, h, kind, kappa_max, kappa_filter, nstart, n
         yi = y[i]
         rhoi = rho[i]
         l00 = 0.0
-        l01 = 0.0
-        l10 = 0.0
+        l01 = 0.0  # = l10: grad W (x) r is symmetric, f dx dy either way
         l11 = 0.0
         grx = 0.0
         gry = 0.0
@@ -102,7 +103,6 @@ def moments_pass(nf, x, y, dv, msum, h, kind, kappa_max, kappa_filter, nstart, n
                 gyv = f * dyj
                 l00 += gxv * dxj
                 l01 += gxv * dyj
-                l10 += gyv * dxj
                 l11 += gyv * dyj
                 gcx += gxv
                 gcy += gyv
@@ -118,10 +118,11 @@ def moments_pass(nf, x, y, dv, msum, h, kind, kappa_max, kappa_filter, nstart, n
             a11 += wv * sx * sx
             a12 += wv * sx * sy
             a22 += wv * sy * sy
-            mw = msum[j] * wij
-            m0 += mw
-            m1 += mw * sx
-            m2 += mw * sy
+            if density:
+                mw = msum[j] * wij
+                m0 += mw
+                m1 += mw * sx
+                m2 += mw * sy
         shep[i] = a00
         kap = condition_number(a00, a01, a02, a11, a12, a22)
         kappa[i] = kap
@@ -134,26 +135,28 @@ def moments_pass(nf, x, y, dv, msum, h, kind, kappa_max, kappa_filter, nstart, n
             binv[i, 4] = b12
             binv[i, 5] = b22
             set_a[i] = kap <= kappa_max
-            rho_m8[i] = b00 * m0 + b01 * m1 + b02 * m2
+            if density:
+                rho_m8[i] = b00 * m0 + b01 * m1 + b02 * m2
         else:
             set_a[i] = False
-            rho_m8[i] = m0 / a00
+            if density:
+                rho_m8[i] = m0 / a00
         if delta:
-            det = l00 * l11 - l01 * l10
-            fro2 = l00 * l00 + l01 * l01 + l10 * l10 + l11 * l11
+            det = l00 * l11 - l01 * l01
+            fro2 = l00 * l00 + 2.0 * l01 * l01 + l11 * l11
             # 2x2 condition number (Frobenius): ||L^-1|| ||L|| = fro2/|det|
             if det != 0.0 and fro2 <= kappa_filter * abs(det):
                 grad_rho[i, 0] = (l11 * grx - l01 * gry) / det
-                grad_rho[i, 1] = (-l10 * grx + l00 * gry) / det
+                grad_rho[i, 1] = (-l01 * grx + l00 * gry) / det
             else:
                 grad_rho[i, 0] = 0.0
                 grad_rho[i, 1] = 0.0
         if surface:
-            lam[i] = sym2_min_eigenvalue(l00, 0.5 * (l01 + l10), l11)
-            det = l00 * l11 - l01 * l10
+            lam[i] = sym2_min_eigenvalue(l00, l01, l11)
+            det = l00 * l11 - l01 * l01
             if det != 0.0:
                 nx = -(l11 * gcx - l01 * gcy) / det
-                ny = -(-l10 * gcx + l00 * gcy) / det
+                ny = -(-l01 * gcx + l00 * gcy) / det
             else:
                 nx = -gcx
                 ny = -gcy
@@ -465,8 +468,10 @@ class CSPH:
         self.last = nb_
         return nb_
 
-    def moments(self, nbh: Neighbourhood) -> None:
-        """Pass 1 (M4, M5, M8) on a neighbourhood; also fills the pair kernel values."""
+    def moments(self, nbh: Neighbourhood, density: bool = True, surface: bool | None = None) -> None:
+        """Pass 1 (M4, M5, M8) on a neighbourhood; also fills the pair kernel values.
+        ``density``: also M8's density (the "mls" filter); ``surface``: also M16's surface
+        indicator and normal (default: with shifting)."""
         npairs = nbh.nidx.size
         if self.pair_s.size < npairs:
             self.pair_s = np.empty(int(1.05 * npairs))
@@ -474,12 +479,14 @@ class CSPH:
                      self.kernel.kind, self.kappa_max, self.kappa_filter, nbh.nstart, nbh.nidx,
                      self.shep, self.binv, self.set_a, self.kappa, self.rho_m8,
                      self.delta > 0.0, self.arho[:nbh.n_total], self.grad_rho,
-                     self.pair_s, self.shifting, self.alam, self.nrm)
+                     self.pair_s, self.shifting if surface is None else surface, self.alam,
+                     self.nrm, density)
 
     def rates(self, x, y, u, v, logj, body_force):
         """Full right-hand side; returns (du/dt, dv/dt, d lnJ/dt) for the fluid."""
         nbh = self.neighbourhood(x, y, u, v, logj, body_force)
-        self.moments(nbh)
+        # M16 needs the surface at the step's first evaluation only, M8 never here
+        self.moments(nbh, density=False, surface=self.shifting and self._fresh)
         nf, nt = nbh.n_fluid, nbh.n_total
         if self.shifting and self._fresh:
             self._shift_direction(nbh)
