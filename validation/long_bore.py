@@ -27,6 +27,7 @@ import numpy as np
 from sloshsph.config import load_config, parse_set_options
 from sloshsph.driver import Schedule, Simulation
 from sloshsph.errors import SimulationError
+from sloshsph.physics.eos import pressure_from_density
 
 
 class ProbeRecord:
@@ -52,6 +53,7 @@ class CrossingLog:
     def __init__(self, period: float):
         self.period = period
         self.counts: dict[int, dict[str, int]] = {}
+        self.events: list[dict] = []
 
     def __call__(self, sim) -> None:
         crossed = sim.model.last_step.crossed
@@ -63,8 +65,17 @@ class CrossingLog:
         dist = np.stack([s.x[idx], length - s.x[idx], s.y[idx], height - s.y[idx]])
         k = int(sim.t // self.period)
         row = self.counts.setdefault(k, dict.fromkeys(self.WALLS, 0))
-        for w in np.argmin(dist, axis=0):
+        # the particle at the start of the step that carried it across (before the mirror)
+        _, _, (x0, y0, u0, v0, lj0) = sim.model.previous
+        dx = sim.derived.dx
+        rho0 = sim.cfg.fluid.density
+        for i, w in zip(idx, np.argmin(dist, axis=0)):
             row[self.WALLS[w]] += 1
+            rho = s.mass[i] / (s.dv0[i] * np.exp(lj0[i]))
+            self.events.append(dict(t=float(sim.t), wall=self.WALLS[w], i=int(i),
+                                    x_over_dx=float(x0[i] / dx), y_over_dx=float(y0[i] / dx),
+                                    u=float(u0[i]), v=float(v0[i]),
+                                    p=float(pressure_from_density(rho, rho0, sim.derived.c0))))
 
 
 def per_period(t, eta, period):
@@ -162,6 +173,7 @@ def main(argv=None) -> dict:
                   crossings=int(d.reflected), crossings_per_particle=d.reflected / sim.state.n,
                   max_u_over_c0=d.max_u_over_c0, density=[d.rho_min, d.rho_max],
                   crossings_by_period={k: v for k, v in sorted(crossings.counts.items())},
+                  crossing_events=crossings.events,
                   steps=sim.steps, wall_s=wall, failure=failure,
                   steadiness=steadiness(maxima, phases))
     print(f"{args.case} {' '.join(args.set)} ppd={args.ppd} n={result['n']} "
@@ -173,6 +185,15 @@ def main(argv=None) -> dict:
     print(f"crossings {d.reflected} ({result['crossings_per_particle']:.2f} per particle), "
           f"max|u|/c0 {d.max_u_over_c0:.3f}, density {d.rho_min:.0f}-{d.rho_max:.0f}")
     print(f"steady from window 3: {result['steadiness']}")
+    side = [e for e in crossings.events if e["wall"] in ("left", "right")]
+    if side:
+        ys = np.array([e["y_over_dx"] for e in side])
+        ps = np.array([e["p"] for e in side])
+        un = np.array([abs(e["u"]) for e in side])
+        print(f"side-wall crossings: {len(side)}, height y/dx median {np.median(ys):.1f} "
+              f"(quartiles {np.percentile(ys, 25):.1f}-{np.percentile(ys, 75):.1f}), "
+              f"pressure median {np.median(ps):.0f} Pa, |u| median {np.median(un):.3f} m/s, "
+              f"distinct particles {len({e['i'] for e in side})}")
     if failure:
         print(f"stopped by the watchdog: {failure}")
     if args.json:
