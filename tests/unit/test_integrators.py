@@ -73,3 +73,12 @@ def test_all_step_limits_scale_with_the_courant_number():
     assert dynamic_time_step(**kw, amax=1e5, courant=0.5) == pytest.approx(0.25 * math.sqrt(0.01 / 1e5))
     assert dynamic_time_step(h=0.01, c0=10.0, umax=0.0, amax=0.0, nu=1.0, courant=0.5) == \
         pytest.approx(0.125 * 1e-4)
+
+
+def test_naming_an_integrator_alone_gives_its_own_courant_number():
+    """rk4 runs at 2.0 by default, the symplectic scheme at 0.5 (it went unstable at 1.0 on
+    C47, docs/method.md §C7); an explicit courant always wins and is what config.toml keeps."""
+    assert load_config("C47").numerics.courant == 2.0
+    assert load_config("C47", {"numerics.integrator": "symplectic"}).numerics.courant == 0.5
+    cfg = load_config("C47", {"numerics.integrator": "symplectic", "numerics.courant": 0.3})
+    assert cfg.numerics.courant == 0.3

@@ -24,7 +24,8 @@ def test_unknown_name_lists_the_registered_ones(registry, getter):
 
 def test_a_name_registers_once():
     with pytest.raises(ValueError, match="registered twice"):
-        integrators.register_integrator("rk4", stages=4, courant_limit=2.8, description="")(
+        integrators.register_integrator("rk4", stages=4, courant_limit=2.8, default_courant=2.0,
+                                        description="")(
             lambda *a: a)
     with pytest.raises(ValueError, match="registered twice"):
         schemes.register_scheme("csph")(lambda *a: a)

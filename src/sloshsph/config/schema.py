@@ -172,7 +172,7 @@ class NumericsConfig(_Section):
     sound_speed_factor: float = Field(
         10.0, ge=1, description="1, c0 = factor*(2 sqrt(g H) + A omega)"
     )
-    courant: float = Field(0.5, gt=0, le=2.8, description="1, time step dt = courant*h/(c0 + max|u|), the force and viscous limits scaled alike (M14; at most the integrator's limit: rk4 2.8, symplectic 2.0)")
+    courant: float = Field(2.0, gt=0, le=2.8, description="1, time step dt = courant*h/(c0 + max|u|), the force and viscous limits scaled alike (M14); default the integrator's: rk4 2.0, symplectic 0.5; at most its stability limit: rk4 2.8, symplectic 2.0")
     viscosity_alpha: float = Field(0.02, ge=0, description="1, artificial viscosity alpha, nu = alpha h c0/8")
     mls_condition_max: float = Field(
         4.0, ge=1, description="1, MLS correction used only where the moment matrix condition number is below this"
@@ -208,6 +208,19 @@ class NumericsConfig(_Section):
         from ..integrators import names
 
         return _registered("integrator", name, names())
+
+    @model_validator(mode="before")
+    @classmethod
+    def _integrators_courant(cls, data: Any) -> Any:
+        """No courant given: the chosen integrator's default (rk4 2.0, symplectic 0.5;
+        docs/method.md §C7), so that choosing an integrator alone is safe."""
+        if isinstance(data, Mapping) and "courant" not in data:
+            from ..integrators import get_integrator, names
+
+            name = data.get("integrator", "rk4")
+            if name in names():
+                data = {**data, "courant": get_integrator(name).default_courant}
+        return data
 
     @model_validator(mode="after")
     def _courant_within_stability(self):

@@ -5,7 +5,8 @@ An integrator is a function ``step(rates, t, state, dt, k1) -> state`` over tupl
 arrays: ``rates(t, state)`` returns a tuple of the same shape, and ``k1 = rates(t, state)``
 comes from the caller, because the dynamic step (docs/method.md, M14) is chosen from the
 first stage's rates. ``register_integrator`` also records the integrator's stage count and
-its stability limit on the imaginary axis (the acoustic Courant number it tolerates).
+its stability limit on the imaginary axis (the acoustic Courant number it tolerates) and
+the Courant number it runs at by default.
 """
 
 from __future__ import annotations
@@ -30,16 +31,21 @@ class Integrator:
     step: Step
     stages: int
     courant_limit: float
+    default_courant: float
     description: str
 
 
 _INTEGRATORS = Registry("integrator")
 
 
-def register_integrator(name: str, *, stages: int, courant_limit: float, description: str):
-    """Decorator: register ``step`` under ``name``."""
+def register_integrator(name: str, *, stages: int, courant_limit: float, default_courant: float,
+                        description: str):
+    """Decorator: register ``step`` under ``name``; ``default_courant`` is the Courant
+    number a configuration gets when it names the integrator but no courant (measured,
+    docs/method.md §C7), ``courant_limit`` the most it accepts."""
     return _INTEGRATORS.decorator(
-        name, lambda step: Integrator(name, step, stages, courant_limit, description))
+        name, lambda step: Integrator(name, step, stages, courant_limit, default_courant,
+                                      description))
 
 
 names = _INTEGRATORS.names

@@ -13,7 +13,7 @@ def _axpy(state: State, k: Sequence[np.ndarray], a: float) -> State:
     return tuple(s + a * d for s, d in zip(state, k))
 
 
-@register_integrator("rk4", stages=4, courant_limit=2.8,
+@register_integrator("rk4", stages=4, courant_limit=2.8, default_courant=2.0,
                      description="classical 4th-order Runge-Kutta, 4 evaluations per step")
 def rk4_step(rates: Rates, t: float, state: State, dt: float, k1: State) -> State:
     """One RK4 step of fixed dt; ``k1`` are the rates at (t, state)."""

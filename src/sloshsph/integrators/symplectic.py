@@ -17,7 +17,7 @@ from __future__ import annotations
 from .registry import Rates, State, register_integrator
 
 
-@register_integrator("symplectic", stages=2, courant_limit=2.0,
+@register_integrator("symplectic", stages=2, courant_limit=2.0, default_courant=0.5,
                      description="symplectic position-Verlet predictor-corrector, 2 evaluations per step")
 def symplectic_step(rates: Rates, t: float, state: State, dt: float, k1: State) -> State:
     """One step of fixed dt; ``k1`` are the rates at (t, state)."""
