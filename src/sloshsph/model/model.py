@@ -24,6 +24,10 @@ from ..physics.shifting import clamp_shift, shift_scale
 from ..schemes import get_scheme
 from .initial import initial_state, tank_motion
 
+# how much longer than M14's step a step may be to land on the caller's time (docs/method.md
+# §C9): 2 % of a Courant number far inside the integrator's limit
+LANDING_STRETCH = 0.02
+
 
 @dataclass
 class StepReport:
@@ -96,8 +100,10 @@ class Model:
             self.raise_non_finite(k1[2], k1[3])
         dt_dynamic = dynamic_time_step(h=d.h, c0=d.c0, umax=umax, amax=amax, nu=d.nu,
                                        courant=courant)
-        # land exactly on t_limit with equal steps, never a sliver
-        n_left = math.ceil((t_limit - self.t) / dt_dynamic - 1e-3)
+        # land exactly on t_limit with equal steps, never a sliver; a step may stretch by
+        # LANDING_STRETCH rather than add one (with the probes every 0.005 s and C47's
+        # 20-per-depth step of 4.96e-4 s, 10.08 steps per interval became 11: 9 % more)
+        n_left = math.ceil((t_limit - self.t) / (dt_dynamic * (1.0 + LANDING_STRETCH)))
         dt = (t_limit - self.t) / max(n_left, 1)
         x, y, u, v, lj = self.integrator.step(self.rates, self.t, st, dt, k1)
         n = self.cfg.numerics
