@@ -164,13 +164,25 @@ def cost(overrides: dict, ppd: int, steps: int) -> dict:
 
 
 def pareto(rows: dict, key: str) -> set[str]:
+    """Candidates no other candidate beats in both cost and error (noise floor left out)."""
     best = set()
     for a, ra in rows.items():
+        if a == "noise_floor":
+            continue
         if not any(rb["wall_per_sim_s"] <= ra["wall_per_sim_s"] and rb[key] <= ra[key]
                    and (rb["wall_per_sim_s"] < ra["wall_per_sim_s"] or rb[key] < ra[key])
                    for b, rb in rows.items() if b != a and b != "noise_floor"):
             best.add(a)
     return best
+
+
+def equal_accuracy(rows: dict, key: str) -> tuple[set[str], float]:
+    """Candidates whose error is within the old default's plus the round-off spread (the
+    noise floor against the old default): differences below that are not resolved."""
+    if BASE not in rows or "noise_floor" not in rows or "vs_base" not in rows["noise_floor"]:
+        return set(), float("nan")
+    limit = rows[BASE][key] + rows["noise_floor"]["vs_base"][key]
+    return {n for n, r in rows.items() if n != "noise_floor" and r[key] <= limit}, limit
 
 
 def main(argv=None):
@@ -186,6 +198,8 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=2, help="runs at once (one thread each)")
     ap.add_argument("--only", help="comma-separated candidate names")
     ap.add_argument("--only-table", action="store_true")
+    ap.add_argument("--recost", action="store_true",
+                    help="measure every cost again (default: reuse costs_ppd<P>.json)")
     ap.add_argument("--out", type=Path, default=None, help="folder of the runs and results")
     args = ap.parse_args(argv)
     OUT = args.out or OUT
@@ -212,10 +226,14 @@ def main(argv=None):
     for n, s in failed.items():
         print(f"{n}: {s} (left out of the table)")
     rec = {n: probe(p) for n, p in paths.items() if n not in failed}
-    costs: dict[str, list] = {n: [] for n in rec if n != ref_name}
+    cost_file = OUT / f"costs_ppd{args.cost_ppd}.json"
+    cached = json.loads(cost_file.read_text()) if cost_file.exists() and not args.recost else {}
+    costs: dict[str, list] = {n: list(cached.get(n, [])) for n in rec if n != ref_name}
+    todo = [n for n in costs if not costs[n]]
     for _ in range(args.cost_repeats):  # alternate candidates: shared machine state
-        for n in costs:
+        for n in todo:
             costs[n].append(cost(CANDIDATES[n], args.cost_ppd, args.cost_steps))
+    cost_file.write_text(json.dumps(costs, indent=1))
     rows = {}
     for n in costs:
         c = min(costs[n], key=lambda r: r["ms_per_step"])
@@ -227,20 +245,24 @@ def main(argv=None):
             row["vs_base"] = compare(rec[n], rec[BASE])
         rows[n] = row
     base_cost = rows[BASE]["wall_per_sim_s"] if BASE in rows else float("nan")
-    best = pareto({n: r for n, r in rows.items()}, "max")
+    best = pareto(rows, "max")
+    equal, limit = equal_accuracy(rows, "max")
     lines = [f"C47, 5 cm probe over {args.periods:g} periods at {args.ppd} per depth against "
-             f"the current scheme at {args.ref_ppd} per depth, Courant {args.ref_courant:g}; "
-             f"cost at {args.cost_ppd} per depth, one thread.", "",
+             f"the Gaussian scheme at {args.ref_ppd} per depth, Courant {args.ref_courant:g}; "
+             f"cost at {args.cost_ppd} per depth, one thread (best of {args.cost_repeats} "
+             f"x {args.cost_steps} steps). Equal accuracy: max err <= {limit:.4f} H (the old "
+             f"default's plus the round-off spread).", "",
              "| candidate | RMS/peak | max err / H | phase err / T | dt-only max / H | "
-             "dt-only phase / T | ms/step | dt (s) | wall s per sim s | speed-up | Pareto |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "dt-only phase / T | ms/step | dt (s) | wall s per sim s | speed-up | equal accuracy | Pareto |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for n, r in sorted(rows.items(), key=lambda kv: kv[1]["wall_per_sim_s"]):
         d = r.get("dt_only")
         lines.append(
             f"| {n} | {r['rms']:.3f} | {r['max']:.3f} | {r['phase']:.3f} | "
             + (f"{d['max']:.3f} | {d['phase']:.3f}" if d else "- | -")
             + f" | {r['ms_per_step']:.1f} | {r['dt']:.2e} | {r['wall_per_sim_s']:.0f} | "
-            f"{base_cost / r['wall_per_sim_s']:.2f} | {'yes' if n in best else ''} |")
+            f"{base_cost / r['wall_per_sim_s']:.2f} | {'yes' if n in equal else ''} | "
+            f"{'yes' if n in best else ''} |")
     text = "\n".join(lines)
     print(text)
     (OUT / "results.md").write_text(text + "\n")
@@ -251,10 +273,18 @@ def main(argv=None):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, ax = plt.subplots(figsize=(6, 4))
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        if limit == limit:
+            ax.axhspan(0.0, limit, color="0.9", zorder=0,
+                       label="equal accuracy (old default + round-off spread)")
         for n, r in rows.items():
-            ax.plot(r["wall_per_sim_s"], r["max"], "o", color="C1" if n in best else "C0")
+            color = "C3" if n == "noise_floor" else ("C1" if n in best else "C0")
+            ax.plot(r["wall_per_sim_s"], r["max"], "o", color=color)
             ax.annotate(n, (r["wall_per_sim_s"], r["max"]), fontsize=7)
+        ax.set_ylim(bottom=0.0)
+        ax.legend(fontsize=7, loc="upper right")
+        ax.set_title("C47: error against cost (orange: Pareto-best, red: round-off run)",
+                     fontsize=9)
         ax.set_xscale("log")
         ax.set_xlabel(f"wall s per simulated s ({args.cost_ppd} per depth, 1 thread)")
         ax.set_ylabel(f"per-period max error at 5 cm / H ({args.ppd} per depth)")

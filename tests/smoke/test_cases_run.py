@@ -13,9 +13,11 @@ from sloshsph.config import BUILTIN_CASES
 
 
 def _short(case):
-    """A few time steps of ``case`` at its own resolution (dt is a few 1e-4 s)."""
-    return {"run.duration": 2e-3, "probes.interval": 1e-3, "output.surface_interval": 1e-3,
-            "output.snapshot_interval": 1e-3}
+    """Four time steps of ``case`` at its own resolution and Courant number: outputs every
+    two acoustic steps, at t = 0 and after two and four steps."""
+    every = 2.0 * sloshsph.load_config(case).derived().dt_acoustic
+    return {"run.duration": 2.0 * every, "probes.interval": every,
+            "output.surface_interval": every, "output.snapshot_interval": every}
 
 
 def _initial_surface(cfg, x):

@@ -72,11 +72,12 @@ def test_default_speed_limit_leaves_fast_runs_alone():
         sim.step(1.0)
     assert sim.steps == 3 and sim.t > 0.0
     # the watchdog saw 0.3 c0 (its running maximum) and the particle is still the fastest,
-    # at 0.28 c0 (measured): above the 0.2 c0 that test_speed_limit_is_reported stops, so
-    # only the default limit let it pass
+    # at 0.215 c0 after three steps at Courant 2 (measured; 0.28 c0 at Courant 0.5): above
+    # the 0.2 c0 that test_speed_limit_is_reported stops, so only the default limit let it
+    # pass
     assert sim.diagnostics.max_u_over_c0 == pytest.approx(0.3, rel=1e-9)
     speed = np.hypot(sim.state.u, sim.state.v)
-    assert int(np.argmax(speed)) == 3 and 0.25 * c0 < speed[3] < 0.3 * c0
+    assert int(np.argmax(speed)) == 3 and 0.2 * c0 < speed[3] < 0.3 * c0
 
 
 def test_wall_crossings_above_the_fraction_are_reported():
