@@ -159,7 +159,8 @@ print(json.dumps(dict(code="ours-" + opts["variant"], n_fluid=int(sim.state.n),
     c0=sim.derived.c0, kernel=cfg.numerics.kernel, steps=sim.steps, acc_evals=n_rhs[0],
     t_final=sim.t, wall_s=wall, setup_s=t_import + t_warm + t_build, import_s=t_import,
     mean_neighbours=float(pairs.mean()), threads=numba.get_num_threads(),
-    reflected=sim.diagnostics.reflected)))
+    reflected=sim.diagnostics.reflected,
+    front=float(sim.state.x[sim.state.y < 2 * sim.derived.dx].max() + 0.5 * sim.derived.dx))))
 """
 
 
@@ -192,6 +193,16 @@ def run_pysph(args) -> dict:
 # ----------------------------------------------------------------------------- report
 
 
+def koshizuka_oka_front(t: float, a: float = 1.0) -> float:
+    """The experiment's surge front (m from the wall behind the column) at time t,
+    interpolated in tests/data/dam_break_koshizuka_oka.csv (Z(T), T = t sqrt(2g/a))."""
+    import numpy as np
+
+    d = np.loadtxt(ROOT / "tests" / "data" / "dam_break_koshizuka_oka.csv", delimiter=",",
+                   comments="#", skiprows=4)
+    return float(a * np.interp(t * math.sqrt(2 * 9.81 / a), d[:, 0], d[:, 1]))
+
+
 def summarise(runs):
     walls = [r["wall_s"] for r in runs]
     tp = [r["n_fluid"] * r["acc_evals"] / r["wall_s"] for r in runs]
@@ -201,7 +212,8 @@ def summarise(runs):
                 wall_max=max(walls), throughput=statistics.median(tp),
                 steps_per_s=r0["steps"] / statistics.median(walls),
                 mean_neighbours=r0["mean_neighbours"], setup_first=r0["setup_s"],
-                setup_last=runs[-1]["setup_s"], evals_per_step=r0["acc_evals"] / max(r0["steps"], 1))
+                setup_last=runs[-1]["setup_s"], evals_per_step=r0["acc_evals"] / max(r0["steps"], 1),
+                front=r0.get("front", float("nan")))
 
 
 def main(argv=None):
@@ -250,16 +262,20 @@ def main(argv=None):
               f"{o['threads']} numba thread(s), RK4")
     sp = summarise(runs["pysph"])
     rows = [summarise(runs[f"ours-{v}"]) for v in variants] + [sp]
+    ko = koshizuka_oka_front(args.tf)
+    print(f"\nsurge front at tf (furthest fluid particle below 2 dx + dx/2, m from the wall "
+          f"behind the column); Koshizuka & Oka (1996): {ko:.3f} m")
     print("\n| code | fluid particles | steps to tf | evals/step | wall s to tf (median, min-max) "
-          "| particle-evals/s | steps/s | mean neighbours | throughput ours/PySPH | time PySPH/ours |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "| particle-evals/s | steps/s | mean neighbours | throughput ours/PySPH | time PySPH/ours "
+          "| front at tf (m) | front / experiment |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for s in rows:
         ratio_tp = s["throughput"] / sp["throughput"]
         ratio_t = sp["wall_s"] / s["wall_s"]
         print(f"| {s['code']} | {s['n_fluid']} | {s['steps']} | {s['evals_per_step']:.0f} "
               f"| {s['wall_s']:.3f} ({s['wall_min']:.3f}-{s['wall_max']:.3f}) | {s['throughput']:.3g} "
               f"| {s['steps_per_s']:.1f} | {s['mean_neighbours']:.1f} "
-              f"| {ratio_tp:.2f} | {ratio_t:.2f} |")
+              f"| {ratio_tp:.2f} | {ratio_t:.2f} | {s['front']:.3f} | {s['front'] / ko:.3f} |")
     print("\nset-up (import, warm-up/code generation, particles), first and last repeat: "
           + "; ".join(f"{s['code']} {s['setup_first']:.1f}/{s['setup_last']:.1f} s" for s in rows))
     print("throughput = fluid particles x RHS evaluations / wall s of the time loop; "

@@ -88,6 +88,10 @@ def main():
     integ.compute_accelerations = compute_accelerations
     fluid, boundary = app.particles
     nf = fluid.get_number_of_particles()
+    # the wall behind the column and the floor: half a spacing outside the first fluid
+    # particles of the example's lattice
+    x_wall = float(fluid.x.min()) - 0.5 * args.dx
+    y_floor = float(fluid.y.min()) - 0.5 * args.dx
     nb = boundary.get_number_of_particles()
     t0 = time.perf_counter()
     app.solver.solve(False)
@@ -102,6 +106,7 @@ def main():
         integrator=type(integ).__name__, openmp=bool(args.openmp),
         omp_threads=os.environ.get("OMP_NUM_THREADS", ""),
         pysph_version=__import__("pysph").__version__,
+        front=float(fluid.x[fluid.y < y_floor + 2 * args.dx].max() - x_wall + 0.5 * args.dx),
     )
     print(json.dumps(res))
     return 0
