@@ -6,7 +6,7 @@
 Runs (each into validation/out/<name>/, a normal sloshsph run folder):
   * C47 convergence in dx: particles per depth 6, 8, 12, the 5 cm probe compared with
     the finest over the same periods;
-  * C47 convergence in dt: Courant number 0.5 and 0.25 at 8 particles per depth;
+  * C47 convergence in dt: the default Courant number and 0.25 at 8 particles per depth;
   * still water (C47's tank, motion off) over 20 first-mode periods;
   * the suite's physical checks at the suite's sizes (free decay, linear sway, dam break),
     so the table carries their figures.
@@ -128,7 +128,8 @@ def main(argv=None):
 
     import sloshsph
 
-    res = {"command": "python validation/study.py" + (" --quick" if q else ""), "walls_s": walls}
+    res = {"command": "python validation/study.py" + (" --quick" if q else ""), "walls_s": walls,
+           "default_courant": sloshsph.load_config("C47").numerics.courant}
     fine = f"C47_ppd{ppds[-1]}"
     tf, ef, attrs = _probe(paths[fine], 0.05)
     T = attrs["period"]
@@ -163,7 +164,7 @@ def table(res, ppds, periods, still_periods):
     for p in ppds[:-1]:
         rows.append(f"| C47, 5 cm probe, {p} vs {ppds[-1]} particles per depth, {periods} periods: RMS difference / peak | {c[p]['rms_vs_finest']:.3f} | decreasing with dx |")
     rows.append("| C47, mean max eta at 5 cm over the last period / H, ppd " + ", ".join(str(p) for p in ppds) + " | " + ", ".join(f"{c[p]['mean_max_last_period_over_H']:.2f}" for p in ppds) + " | converging |")
-    rows.append(f"| C47, Courant 0.5 vs 0.25 ({ppds[1]} per depth): RMS difference / peak | {res['dt_convergence_rms']:.4f} | << dx effect |")
+    rows.append(f"| C47, Courant {res.get('default_courant', 0.5):g} (default) vs 0.25 ({ppds[1]} per depth): RMS difference / peak | {res['dt_convergence_rms']:.4f} | << dx effect |")
     s = res["still"]
     rows.append(f"| still water, {still_periods} periods: max abs(eta)/dx, last period (all) | {s['max_abs_eta_over_dx_last_period']:.3f} ({s['max_abs_eta_over_dx_all']:.3f}) | < 0.25 |")
     rows.append(f"| still water: max abs(u)/c0 over the run; density range (kg/m3) | {s['summary']['max_u_over_c0']:.2e}; {s['summary']['density_min']:.1f}-{s['summary']['density_max']:.1f} | < 0.1 |")
