@@ -25,15 +25,41 @@ def _oscillator(name, omega_dt, steps):
     return abs(s[0][0]) + abs(s[2][0])
 
 
-@pytest.mark.parametrize("name", integrators.names())
-def test_stability_limit_on_the_imaginary_axis(name):
-    """Below the registered limit an undamped oscillator stays bounded over 2000 steps
-    (the symplectic scheme's invariant ellipse stretches as omega dt nears 2: |u| up to
-    1/sqrt(1 - (omega dt/2)^2) = 4.1 at 0.97 of it); 10 % above the limit it grows by
-    orders of magnitude within 100 steps (so the registered limit is the real one)."""
-    limit = integrators.get_integrator(name).courant_limit
-    assert _oscillator(name, 0.97 * limit, 2000) < 6.0
-    assert _oscillator(name, 1.1 * limit, 100) > 1e3
+def _acoustic(name, omega_dt, steps):
+    """|u| + |ln J| after ``steps`` steps of the acoustic pair u' = -ln J, ln J' = u (the
+    weakly compressible fluid's oscillation, omega = 1, no damping)."""
+    step = integrators.get_integrator(name).step
+    s = tuple(np.array([a]) for a in (0.0, 0.0, 1.0, 0.0, 0.0))
+
+    def rates(t, st):
+        x, y, u, v, lj = st
+        return (u, v, -lj, 0.0 * v, u)
+
+    for k in range(steps):
+        s = step(rates, k * omega_dt, s, omega_dt, rates(k * omega_dt, s))
+    return abs(s[2][0]) + abs(s[4][0])
+
+
+def test_rk4_stability_limit_on_the_imaginary_axis():
+    """Below RK4's registered limit (2 sqrt 2) both oscillations stay bounded over 2000
+    steps; 10 % above it they grow by orders of magnitude within 100 steps."""
+    limit = integrators.get_integrator("rk4").courant_limit
+    for f in (_oscillator, _acoustic):
+        assert f("rk4", 0.97 * limit, 2000) < 3.0
+        assert f("rk4", 1.1 * limit, 100) > 1e3
+
+
+def test_symplectic_is_stable_for_positions_only():
+    """The symplectic scheme keeps the position-velocity oscillation bounded up to
+    omega dt = 2 (its invariant ellipse stretches near 2: |u| up to
+    1/sqrt(1 - (omega dt/2)^2) = 4.1 at 1.94) and loses it just above; the acoustic pair
+    (ln J, u) it advances by the explicit midpoint rule grows at any step (|R|^2 =
+    1 + (omega dt)^4/4 per step), which is why its Courant limit is a measured 0.5 and
+    not 2 (docs/method.md M14b)."""
+    assert _oscillator("symplectic", 1.94, 2000) < 6.0
+    assert _oscillator("symplectic", 2.2, 100) > 1e3
+    assert _acoustic("symplectic", 0.5, 2000) > 1.5 * _acoustic("symplectic", 0.5, 200)
+    assert integrators.get_integrator("symplectic").courant_limit == 0.5
 
 
 @pytest.mark.parametrize("name, order", [("rk4", 4), ("symplectic", 2)])
@@ -57,8 +83,8 @@ def test_order_of_accuracy(name, order):
 
 def test_courant_above_the_integrators_limit_is_refused():
     with pytest.raises(ConfigError) as err:
-        load_config("C47", {"numerics.integrator": "symplectic", "numerics.courant": 2.5})
-    assert err.value.key == "numerics" and "stability limit 2" in str(err.value)
+        load_config("C47", {"numerics.integrator": "symplectic", "numerics.courant": 0.8})
+    assert err.value.key == "numerics" and "stability limit 0.5" in str(err.value)
     assert load_config("C47", {"numerics.courant": 2.5}).numerics.courant == 2.5  # rk4: 2.8
 
 

@@ -160,7 +160,7 @@ class NumericsConfig(_Section):
     _section: ClassVar[str] = "numerics"
 
     scheme: str = Field("csph", description='right-hand-side scheme by registered name: "csph", the paper\'s corrected SPH (docs/method.md §3-§7)')
-    integrator: str = Field("rk4", description='time integrator by registered name: "rk4", classical Runge-Kutta (4 evaluations per step, courant up to 2.8), or "symplectic", a position-Verlet predictor-corrector (2 evaluations, courant up to 2.0; docs/method.md §9)')
+    integrator: str = Field("rk4", description='time integrator by registered name: "rk4", classical Runge-Kutta (4 evaluations per step, courant up to 2.8), or "symplectic", a position-Verlet predictor-corrector (2 evaluations, courant up to 0.5; docs/method.md §9)')
     kernel: Literal["gaussian", "wendland"] = Field(
         "gaussian", description='"gaussian" (support 3h) or "wendland" (support 2h)'
     )
@@ -172,7 +172,7 @@ class NumericsConfig(_Section):
     sound_speed_factor: float = Field(
         10.0, ge=1, description="1, c0 = factor*(2 sqrt(g H) + A omega)"
     )
-    courant: float = Field(2.0, gt=0, le=2.8, description="1, time step dt = courant*h/(c0 + max|u|), the force and viscous limits scaled alike (M14); default the integrator's: rk4 2.0, symplectic 0.5; at most its stability limit: rk4 2.8, symplectic 2.0")
+    courant: float = Field(2.0, gt=0, le=2.8, description="1, time step dt = courant*h/(c0 + max|u|), the force and viscous limits scaled alike (M14); default the integrator's: rk4 2.0, symplectic 0.5; at most its stability limit: rk4 2.8, symplectic 0.5")
     viscosity_alpha: float = Field(0.02, ge=0, description="1, artificial viscosity alpha, nu = alpha h c0/8")
     mls_condition_max: float = Field(
         4.0, ge=1, description="1, MLS correction used only where the moment matrix condition number is below this"
