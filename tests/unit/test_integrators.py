@@ -108,3 +108,16 @@ def test_naming_an_integrator_alone_gives_its_own_courant_number():
     assert load_config("C47", {"numerics.integrator": "symplectic"}).numerics.courant == 0.5
     cfg = load_config("C47", {"numerics.integrator": "symplectic", "numerics.courant": 0.3})
     assert cfg.numerics.courant == 0.3
+
+
+def test_steps_land_on_the_output_time_stretching_at_most_two_percent():
+    from sloshsph.model.model import steps_to_land
+
+    assert steps_to_land(10.08, 1.0) == 10       # 0.8 % longer rather than an 11th step
+    assert steps_to_land(10.5, 1.0) == 11        # 5 % would be too much
+    assert steps_to_land(0.5, 1.0) == 1
+    assert steps_to_land(3.0, 1.0) == 3
+    for interval in (7.3, 100.5, 1e4 + 0.7):     # never more than 2 % longer, one step saved at most
+        n = steps_to_land(interval, 1.0)
+        assert interval / n <= 1.02 + 1e-12
+        assert n in (math.ceil(interval), math.ceil(interval) - 1)

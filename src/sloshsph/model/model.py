@@ -25,8 +25,20 @@ from ..schemes import get_scheme
 from .initial import initial_state, tank_motion
 
 # how much longer than M14's step a step may be to land on the caller's time (docs/method.md
-# §C9): 2 % of a Courant number far inside the integrator's limit
+# §C9): 2 % of a Courant number inside the integrator's limit
 LANDING_STRETCH = 0.02
+
+
+def steps_to_land(interval: float, dt: float) -> int:
+    """Equal steps that end exactly ``interval`` later, none longer than ``dt`` (M14)
+    except by up to LANDING_STRETCH where that saves a step (never a sliver: with the
+    probes every 0.005 s and C47's 20-per-depth step of 4.96e-4 s, 10.08 steps per
+    interval are 10 steps 0.8 % longer, not 11). Far from the landing the stretch this
+    allows is about dt/n per step, i.e. it saves at most one step per interval."""
+    n = max(math.ceil(interval / dt - 1e-3), 1)
+    if n > 1 and interval / (n - 1) <= dt * (1.0 + LANDING_STRETCH):
+        n -= 1
+    return n
 
 
 @dataclass
@@ -100,10 +112,7 @@ class Model:
             self.raise_non_finite(k1[2], k1[3])
         dt_dynamic = dynamic_time_step(h=d.h, c0=d.c0, umax=umax, amax=amax, nu=d.nu,
                                        courant=courant)
-        # land exactly on t_limit with equal steps, never a sliver; a step may stretch by
-        # LANDING_STRETCH rather than add one (with the probes every 0.005 s and C47's
-        # 20-per-depth step of 4.96e-4 s, 10.08 steps per interval became 11: 9 % more)
-        n_left = math.ceil((t_limit - self.t) / (dt_dynamic * (1.0 + LANDING_STRETCH)))
+        n_left = steps_to_land(t_limit - self.t, dt_dynamic)
         dt = (t_limit - self.t) / max(n_left, 1)
         x, y, u, v, lj = self.integrator.step(self.rates, self.t, st, dt, k1)
         n = self.cfg.numerics
