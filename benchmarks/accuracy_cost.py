@@ -48,34 +48,19 @@ PROBE_X = 0.05
 
 BASE = "gauss133_C0.5"  # the old default: Gaussian, h/dx = 1.33, RK4 at Courant 0.5
 # every candidate names its Courant number, so the table does not move with the defaults
+def _kernel(kernel: str, ratio: float, courant: float) -> dict:
+    return {"numerics.kernel": kernel, "numerics.smoothing_ratio": ratio,
+            "numerics.courant": courant}
+
+
 CANDIDATES: dict[str, dict] = {
-    "gauss133_C0.25": {"numerics.courant": 0.25},
-    "gauss133_C0.5": {"numerics.courant": 0.5},
-    "gauss133_C1.0": {"numerics.courant": 1.0},
-    "gauss133_C1.5": {"numerics.courant": 1.5},
-    "gauss133_C2.0": {"numerics.courant": 2.0},
-    "wend20_C0.25": {"numerics.kernel": "wendland", "numerics.smoothing_ratio": 2.0,
-                     "numerics.courant": 0.25},
-    "wend20_C0.5": {"numerics.kernel": "wendland", "numerics.smoothing_ratio": 2.0,
-                    "numerics.courant": 0.5},
-    "wend20_C1.0": {"numerics.kernel": "wendland", "numerics.smoothing_ratio": 2.0,
-                    "numerics.courant": 1.0},
-    "wend20_C1.5": {"numerics.kernel": "wendland", "numerics.smoothing_ratio": 2.0,
-                    "numerics.courant": 1.5},
-    "wend15_C0.25": {"numerics.kernel": "wendland", "numerics.smoothing_ratio": 1.5,
-                     "numerics.courant": 0.25},
-    "wend15_C1.0": {"numerics.kernel": "wendland", "numerics.smoothing_ratio": 1.5,
-                    "numerics.courant": 1.0},
-    "wend15_C1.5": {"numerics.kernel": "wendland", "numerics.smoothing_ratio": 1.5,
-                    "numerics.courant": 1.5},
-    "wend15_C2.0": {"numerics.kernel": "wendland", "numerics.smoothing_ratio": 1.5,
-                    "numerics.courant": 2.0},
-    "sympl_C0.25": {"numerics.integrator": "symplectic", "numerics.courant": 0.25},
-    "sympl_C0.5": {"numerics.integrator": "symplectic", "numerics.courant": 0.5},
-    "sympl_C0.8": {"numerics.integrator": "symplectic", "numerics.courant": 0.8},
-    "gauss133_C2.5": {"numerics.courant": 2.5},
-    "wend20_C2.0": {"numerics.kernel": "wendland", "numerics.smoothing_ratio": 2.0,
-                    "numerics.courant": 2.0},
+    **{f"gauss133_C{c}": {"numerics.courant": c} for c in (0.25, 0.5, 1.0, 1.5, 2.0, 2.5)},
+    **{f"wend20_C{c}": _kernel("wendland", 2.0, c) for c in (0.25, 0.5, 1.0, 1.5, 2.0)},
+    **{f"wend15_C{c}": _kernel("wendland", 1.5, c) for c in (0.25, 1.0, 1.5, 2.0)},
+    # the symplectic scheme at 0.8 went unstable (README); the configuration now refuses
+    # more than its limit 0.5
+    **{f"sympl_C{c}": {"numerics.integrator": "symplectic", "numerics.courant": c}
+       for c in (0.25, 0.5)},
     "noise_floor": {"numerics.courant": 0.5, "tank.length": 1.0 + 1e-12},
 }
 

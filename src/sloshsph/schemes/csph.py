@@ -341,10 +341,11 @@ class CSPH:
     (du/dt, dv/dt, d lnJ/dt) for a state, ``filtered_logj`` the filter of docs/method.md §6.
 
     Neighbour structure (ghost images, cell list, Verlet lists) is built with a skin of
-    ``skin`` (default 0.1 support) and, after ``begin_step()``, built once at the first
-    evaluation and reused by the RK stages, the filter and the probes of that step:
-    a step moves particles by at most dt max|u| <= 0.05 h (M14, max|u| < 0.1 c0), far
-    inside the skin (0.3 h for the Gaussian). ``displacement_since_build`` reports how far
+    ``skin`` (default 0.1 support; ``neighbour_skin`` from a configuration) and, after
+    ``begin_step()``, built once at the first evaluation and reused by the RK stages, the
+    filter and the probes of that step: a step moves particles by at most
+    dt max|u| <= 0.1 C h (M14, max|u| < 0.1 c0), so pairs approach by at most 0.2 C h,
+    within the skin. ``displacement_since_build`` reports how far
     particles moved since the build; the driver rebuilds when that nears the skin.
     Without ``begin_step`` every evaluation rebuilds (tests, one-off calls).
     """
@@ -545,12 +546,11 @@ def build_csph(cfg, derived, state) -> CSPH:
                 delta=n.delta if n.filter == "delta" else 0.0,
                 mls_momentum=n.pressure_gradient == "mls", shifting=n.shifting != "none",
                 dx=derived.dx, mass=state.mass, dv0=state.dv0,
-                skin=neighbour_skin(get_kernel(n.kernel).support(derived.h), derived.h,
-                                    n.courant))
+                skin=neighbour_skin(derived.support, derived.h, n.courant))
 
 
 def neighbour_skin(support: float, h: float, courant: float) -> float:
     """Skin of the neighbour lists: 0.1 support, or twice a step's largest displacement
     at max|u| = 0.1 c0 (the watchdog's warning), C h / 10, where that is more (large
-    Courant numbers), so that one build serves a whole step (docs/method.md §C13)."""
+    Courant numbers), so that one build serves a whole step (docs/method.md §C8)."""
     return max(0.1 * support, 0.2 * courant * h)
