@@ -25,6 +25,7 @@ from sloshsph.physics.ghosts import (
     build_ghosts,
     count_ghosts,
     reflect_into_tank,
+    stop_at_walls,
 )
 from sloshsph.physics.kernels import get_kernel
 from sloshsph.schemes.csph import CSPH
@@ -178,6 +179,27 @@ def test_reflect_into_tank():
     assert (u[4], v[4]) == (1.0, 2.0)     # beyond the left-bottom corner: both inward
     assert (u[8], v[8]) == (0.7, 0.0)
     assert reflect_into_tank(x, y, u, v, L, HT) == 0  # nothing left outside
+
+
+def test_stop_at_walls_removes_only_the_velocity_into_a_near_wall():
+    # M11b: within `contact` of a wall the normal velocity into it is zeroed, the
+    # tangential one kept; moving away, or farther than `contact`, nothing changes
+    c = 0.01
+    x = np.array([0.005, L - 0.004, 0.5, 0.5, 0.003, 0.005, 0.02, 0.5])
+    y = np.array([0.2, 0.3, 0.002, HT - 0.001, 0.004, 0.2, 0.2, 0.25])
+    u = np.array([-0.5, 0.3, 0.1, -0.2, -1.0, 0.4, -0.6, 0.4])
+    v = np.array([0.2, -0.1, -0.8, 0.6, -2.0, -0.3, 0.05, -0.3])
+    u0, v0 = u.copy(), v.copy()
+    x0, y0 = x.copy(), y.copy()
+    assert stop_at_walls(x, y, u, v, L, HT, c) == 5
+    assert (u[0], v[0]) == (0.0, 0.2)    # left wall
+    assert (u[1], v[1]) == (0.0, -0.1)   # right wall
+    assert (u[2], v[2]) == (0.1, 0.0)    # floor
+    assert (u[3], v[3]) == (-0.2, 0.0)   # lid
+    assert (u[4], v[4]) == (0.0, 0.0)    # in the corner: both components
+    for i in (5, 6, 7):                  # moving away / beyond contact / in the bulk
+        assert (u[i], v[i]) == (u0[i], v0[i])
+    assert np.array_equal(x, x0) and np.array_equal(y, y0)  # positions untouched
 
 
 # ------------------------------------------------- hydrostatic balance through CSPH.rates

@@ -7,8 +7,10 @@ soonest. The same run through ``python validation/long_bore.py bouscasse2013 --p
 (``--set numerics.shifting='"none"'``) maxima 0.044, 0.063, 0.064, 0.048, 0.026, 0.024,
 0.025 m, phases 0.92-0.91 T then 1.02-1.03 T, 5,098 wall crossings (9.6 per particle,
 4,029 at the floor); with it (the default) 0.050, 0.070, 0.069, 0.062, 0.066, 0.067,
-0.063 m, phases 0.87-0.88 T from window 2, 78 crossings (8 at the floor). Every test
-below fails without the shift.
+0.063 m, phases 0.87-0.88 T from window 2, 78 crossings (8 at the floor). With the
+wall contact of M11b as well (the default since issue 14's second round): 0.051, 0.071,
+0.066, 0.065, 0.065, 0.064, 0.063 m, phases 0.87-0.89 T, no crossing. Every test below
+fails without the shift; the last one also without the contact.
 """
 
 import numpy as np
@@ -62,8 +64,8 @@ def test_bore_phase_is_steady(bore):
 
 
 def test_wall_crossings_stay_rare(bore):
-    # 9.6 per particle before the fix, 0.15 after; a layer is one particle thick here, so
-    # the 1 % target of the default resolution is not asked of this run: 0.25 per particle
-    # (1.7 times the measured value) separates the two by a factor 38
+    # the issue's target: under 1 % of the particles over the run. Measured 0.094 per
+    # particle (50 crossings) with the shift alone, 0 with the wall contact of M11b
+    # (docs/method.md §C16); 9.6 per particle with neither
     sim, _, _ = bore
-    assert sim.diagnostics.reflected / sim.state.n < 0.25
+    assert sim.diagnostics.reflected / sim.state.n < 0.01

@@ -191,6 +191,9 @@ class NumericsConfig(_Section):
     shifting_coefficient: float = Field(
         1.0, gt=0, le=10, description="1, C of M16: shift = C (U_max dt/h)(2h)^2 sum ..."
     )
+    wall_contact: float = Field(
+        0.25, ge=0, le=0.5, description="1, free-slip contact: a particle closer to a wall than this many dx loses its velocity into the wall at the end of a step (docs/method.md M11b; 0 = off, the safety net alone)"
+    )
     filter_condition_max: float = Field(
         20.0, ge=1, description="1, the density filter (mls) and the delta gradient use MLS up to this condition number, Shepard/no correction beyond (the surface layer has about 6)"
     )

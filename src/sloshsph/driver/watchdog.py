@@ -25,6 +25,7 @@ class Diagnostics:
     rho_min: float = math.inf
     rho_max: float = -math.inf
     reflected: int = 0
+    wall_stops: int = 0
     set_a_fraction: float = 0.0
     min_dt: float = math.inf
     max_dt: float = 0.0
@@ -34,6 +35,7 @@ class Diagnostics:
     def as_dict(self) -> dict:
         return dict(max_u_over_c0=self.max_u_over_c0, density_min=self.rho_min,
                     density_max=self.rho_max, particles_reflected=self.reflected,
+                    wall_contact_stops=self.wall_stops,
                     set_a_fraction=self.set_a_fraction, dt_min=self.min_dt, dt_max=self.max_dt,
                     ghosts_last=self.n_ghost, neighbour_rebuilds_forced=self.forced_rebuilds)
 
@@ -58,6 +60,7 @@ class Watchdog:
         self._limits(model, report, rho)
         d = self.diagnostics
         d.reflected += report.mirrored
+        d.wall_stops += report.stopped
         d.forced_rebuilds += int(report.forced_rebuild)
         d.rho_min = min(d.rho_min, float(rho.min()))
         d.rho_max = max(d.rho_max, float(rho.max()))

@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..integrators import dynamic_time_step, get_integrator
 from ..physics.eos import pressure_from_density
-from ..physics.ghosts import reflect_into_tank
+from ..physics.ghosts import reflect_into_tank, stop_at_walls
 from ..physics.shifting import clamp_shift, shift_scale
 from ..schemes import get_scheme
 from .initial import initial_state, tank_motion
@@ -46,7 +46,8 @@ class StepReport:
     """What one step saw, for the watchdog: max|u| and max|a| at its start (m/s, m/s^2)
     and the squared accelerations |a|^2 themselves (a reference, no copy),
     the dynamic step M14 chose before landing on ``t_limit`` (s), the acoustic step
-    courant h/c0 (s), how many particles the safety net mirrored back, which ones had
+    courant h/c0 (s), how many particles the safety net mirrored back, how many the
+    wall contact (M11b) stopped, which ones had
     crossed a wall, and whether the step outran the neighbour skin (a forced rebuild)."""
 
     umax: float = 0.0
@@ -55,6 +56,7 @@ class StepReport:
     dt_dynamic: float = math.inf
     dt_acoustic: float = math.inf
     mirrored: int = 0
+    stopped: int = 0
     crossed: np.ndarray | None = None
     forced_rebuild: bool = False
 
@@ -126,6 +128,8 @@ class Model:
         length, height = self.cfg.tank.length, self.cfg.tank.height
         crossed = (x < 0.0) | (x > length) | (y < 0.0) | (y > height)
         mirrored = reflect_into_tank(x, y, u, v, length, height)
+        stopped = (stop_at_walls(x, y, u, v, length, height, n.wall_contact * d.dx)
+                   if n.wall_contact > 0.0 else 0)
         s.x, s.y, s.u, s.v, s.logj = x, y, u, v, lj
         forced_rebuild = 2.0 * self.scheme.displacement_since_build(x, y) > self.scheme.skin
         if forced_rebuild:
@@ -136,6 +140,7 @@ class Model:
         self.dt = dt
         self.last_step = StepReport(umax=umax, amax=amax, accel2=a2, dt_dynamic=dt_dynamic,
                                     dt_acoustic=courant * d.h / d.c0, mirrored=mirrored,
+                                    stopped=stopped,
                                     crossed=crossed, forced_rebuild=forced_rebuild)
         self._fresh_neighbourhood = False
         if n.filter == "mls" and self.steps % n.filter_interval == 0:

@@ -158,6 +158,36 @@ def build_ghosts(x, y, u, v, p, rho, dv, length, height, reach, fx, fy, rho0, c0
 
 
 @nb.njit(cache=True)
+def stop_at_walls(x, y, u, v, length, height, contact):
+    """M11b: impermeability at contact. A particle whose centre is closer than ``contact``
+    to a wall keeps its tangential velocity and loses the normal component that points
+    into the wall (u.n <= 0 for the outward normal n), in place.
+
+    Why: the images of M11 repel a particle with a force that vanishes as it reaches the
+    wall (the pair's separation 2d -> 0 and grad W -> 0 with it), so a splash particle or
+    a run-up tip in tension (lambda ~ 0, p < 0) meets no resistance in its last fraction
+    of a spacing. Returns the number of particles stopped (a diagnostic)."""
+    stopped = 0
+    for i in range(x.size):
+        ui = _no_entry(x[i], u[i], length, contact)
+        vi = _no_entry(y[i], v[i], height, contact)
+        if ui != u[i] or vi != v[i]:
+            u[i] = ui
+            v[i] = vi
+            stopped += 1
+    return stopped
+
+
+@nb.njit(cache=True, inline="always")
+def _no_entry(pos, vel, upper, contact):
+    """One axis of M11b: the velocity along it, zeroed if it points into a wall (at 0 or
+    ``upper``) closer than ``contact``."""
+    if (pos < contact and vel < 0.0) or (upper - pos < contact and vel > 0.0):
+        return 0.0
+    return vel
+
+
+@nb.njit(cache=True)
 def reflect_into_tank(x, y, u, v, length, height):
     """Safety net of docs/method.md §7: a particle found beyond a wall is mirrored back inside.
 
