@@ -90,7 +90,7 @@ def test_ghost_gradients_keep_hydrostatic_part_and_mirror_the_rest():
     out = np.empty((3, 2))
     parent = np.zeros(3, dtype=np.int64)
     kind = np.array([LEFT, BOTTOM, CORNER_LB], dtype=np.int64)
-    ghost_density_gradients(parent, kind, 3, rho, grad, fx, fy, c0, out)
+    ghost_density_gradients(parent, kind, 3, rho, grad, np.full(3, fx), np.full(3, fy), c0, out)
     np.testing.assert_allclose(out[0], [hx - 2.0, hy - 5.0])
     np.testing.assert_allclose(out[1], [hx + 2.0, hy + 5.0])
     np.testing.assert_allclose(out[2], [hx - 2.0, hy + 5.0])

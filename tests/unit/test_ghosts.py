@@ -43,14 +43,15 @@ WALL_POINT = {LEFT: (0.0, 0.0), RIGHT: (L, 0.0), BOTTOM: (0.0, 0.0), TOP: (0.0, 
 def _one(px, py, pu=0.4, pv=-0.7, pp=800.0, prho=1000.5, pdv=2.5e-5):
     x, y = np.array([px]), np.array([py])
     n = count_ghosts(x, y, L, HT, REACH)
-    gx, gy, gu, gv, gp, grho, gdv = (np.full(n, np.nan) for _ in range(7))
+    gx, gy, gu, gv, gp, grho, gdv, gfx, gfy = (np.full(n, np.nan) for _ in range(9))
     parent = np.full(n, -1, dtype=np.int64)
     kind = np.full(n, -1, dtype=np.int64)
     got = build_ghosts(x, y, np.array([pu]), np.array([pv]), np.array([pp]), np.array([prho]),
-                       np.array([pdv]), L, HT, REACH, FX, FY, RHO0, C0,
-                       gx, gy, gu, gv, gp, grho, gdv, parent, kind)
+                       np.array([pdv]), L, HT, REACH, (FX, FY, 0.0, 0.0, 0.0, 0.0), RHO0, C0,
+                       gx, gy, gu, gv, gp, grho, gdv, gfx, gfy, parent, kind)
     assert got == n
     assert np.all(parent == 0)
+    assert np.all(gfx == FX) and np.all(gfy == FY)  # a uniform force is every ghost's
     return {int(k): dict(x=gx[m], y=gy[m], u=gu[m], v=gv[m], p=gp[m], rho=grho[m], dv=gdv[m])
             for m, k in enumerate(kind)}, (pu, pv, pp, prho, pdv)
 
@@ -134,12 +135,12 @@ def test_ghost_counts_on_a_lattice():
     reach = 3 * 1.33 * dx
     n = count_ghosts(xs, ys, 0.3, 0.2, reach)
     assert n == 2 * 4 * 10 + 4 * 50 + 2 * 16
-    arrs = [np.empty(n) for _ in range(7)]
+    arrs = [np.empty(n) for _ in range(9)]
     parent = np.empty(n, dtype=np.int64)
     kind = np.empty(n, dtype=np.int64)
     zeros = np.zeros_like(xs)
     assert build_ghosts(xs, ys, zeros, zeros, zeros, zeros + RHO0, dvol, 0.3, 0.2, reach,
-                        0.0, -9.81, RHO0, C0, *arrs, parent, kind) == n
+                        (0.0, -9.81, 0.0, 0.0, 0.0, 0.0), RHO0, C0, *arrs, parent, kind) == n
     gx, gy = arrs[0], arrs[1]
     # every ghost lies outside the tank, within the reach of a wall
     outside = (gx < 0) | (gx > 0.3) | (gy < 0) | (gy > 0.2)

@@ -90,7 +90,7 @@ class Model:
     def rates(self, t, st):
         """(dx/dt, dy/dt, du/dt, dv/dt, d lnJ/dt) of the state tuple ``st`` at time t."""
         x, y, u, v, lj = st
-        du, dv, dl = self.scheme.rates(x, y, u, v, lj, self.motion.body_force(t))
+        du, dv, dl = self.scheme.rates(x, y, u, v, lj, self.motion.frame(t))
         return u, v, du, dv, dl
 
     def step(self, t_limit: float) -> None:
@@ -139,7 +139,7 @@ class Model:
                                     crossed=crossed, forced_rebuild=forced_rebuild)
         self._fresh_neighbourhood = False
         if n.filter == "mls" and self.steps % n.filter_interval == 0:
-            s.logj = self.scheme.filtered_logj(x, y, u, v, lj, self.motion.body_force(self.t))
+            s.logj = self.scheme.filtered_logj(x, y, u, v, lj, self.motion.frame(self.t))
             self._fresh_neighbourhood = True
 
     def raise_non_finite(self, *extra) -> None:
@@ -162,7 +162,7 @@ class Model:
         """M15 free-surface height (m above the floor) at each x, current state."""
         if not self._fresh_neighbourhood:
             s = self.state
-            self.scheme.neighbourhood(s.x, s.y, s.u, s.v, s.logj, self.motion.body_force(self.t))
+            self.scheme.neighbourhood(s.x, s.y, s.u, s.v, s.logj, self.motion.frame(self.t))
             self._fresh_neighbourhood = True
         return self.scheme.surface_heights(np.asarray(xs, float), 0.5 * self.derived.dx)
 

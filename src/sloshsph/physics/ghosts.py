@@ -7,7 +7,10 @@ evaluation and never integrated.
 
 Ghost pressure uses the hydrostatic correction p_g = p_i + rho_i f.(x_g - x_i) (M11):
 the plain mirror p_g = p_i leaves about -0.62 g unbalanced on the first row above the
-bottom, the corrected one below 0.001 g (docs/method.md §7, [checked]).
+bottom, the corrected one below 0.001 g (docs/method.md §7, [checked]). The body force f
+is the tank frame's (M12b), evaluated per ghost at the wall point midway between parent
+and ghost with the mean of their velocities (docs/method.md §7): exact for f linear in
+position and velocity, as M12b is; uniform (sway) it is the same f for all.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import numba as nb
 import numpy as np
 
 from .eos import density_from_pressure
+from .frame import frame_force
 
 # wall codes: image kinds stored per ghost (for tests and debugging)
 LEFT, RIGHT, BOTTOM, TOP = 0, 1, 2, 3
@@ -82,16 +86,19 @@ def ghost_images(x, y, length, height, reach, parent, kind):
 
 
 @nb.njit(cache=True)
-def fill_ghosts(parent, kind, n, x, y, u, v, p, rho, dv, length, height, fx, fy, rho0, c0,
-                gx, gy, gu, gv, gp, grho, gdv):
+def fill_ghosts(parent, kind, n, x, y, u, v, p, rho, dv, length, height, frame, rho0, c0,
+                gx, gy, gu, gv, gp, grho, gdv, gfx, gfy):
     """M11: ghost fields from their parents for a fixed set of images.
 
     Free slip: the tangential velocity is copied, the normal one reversed; corner images
-    reverse both. Pressure p_g = p_i + rho_i f.(x_g - x_i) with (fx, fy) the tank-frame
-    body force per unit mass (M12), uniform here; rho_g from M1 (eos.density_from_pressure).
-    Keeping the image set fixed over a time step lets the scheme reuse its neighbour list
-    (schemes/csph.py).
+    reverse both. Pressure p_g = p_i + rho_i f.(x_g - x_i) with f the tank-frame body
+    force per unit mass of M12b for ``frame`` = (bx, by, omega, alpha, px, py) (physics/
+    frame.py), taken at the midpoint of parent and ghost with their mean velocity (the
+    wall point and its free-slip velocity) and kept in (gfx, gfy) for the delta term;
+    rho_g from M1 (eos.density_from_pressure). Keeping the image set fixed over a time
+    step lets the scheme reuse its neighbour list (schemes/csph.py).
     """
+    bx, by, omega, alpha, px, py = frame
     for g in range(n):
         i = parent[g]
         k = kind[g]
@@ -115,6 +122,10 @@ def fill_ghosts(parent, kind, n, x, y, u, v, p, rho, dv, length, height, fx, fy,
         gy[g] = yg
         gu[g] = ug
         gv[g] = vg
+        fx, fy = frame_force(bx, by, omega, alpha, px, py, 0.5 * (x[i] + xg), 0.5 * (y[i] + yg),
+                             0.5 * (u[i] + ug), 0.5 * (v[i] + vg))
+        gfx[g] = fx
+        gfy[g] = fy
         pg = p[i] + rho[i] * (fx * (xg - x[i]) + fy * (yg - y[i]))
         gp[g] = pg
         grho[g] = density_from_pressure(pg, rho0, c0)
@@ -122,20 +133,21 @@ def fill_ghosts(parent, kind, n, x, y, u, v, p, rho, dv, length, height, fx, fy,
 
 
 @nb.njit(cache=True)
-def ghost_density_gradients(parent, kind, n, rho, grad_rho, fx, fy, c0, out):
+def ghost_density_gradients(parent, kind, n, rho, grad_rho, gfx, gfy, c0, out):
     """Density gradient of each ghost for the delta-SPH term (M10 with M11 ghosts).
 
-    The ghost density rho_g = rho_i + G_h.(x_g - x_i), G_h = rho_i f/c0^2, continues the
-    parent's hydrostatic gradient across the wall, so G_h is kept; the rest of the parent's
-    gradient is mirrored like a vector (normal component reversed, both for corner images).
-    Then psi_ij vanishes for hydrostatic fields across the wall as it does inside.
+    The ghost density rho_g = rho_i + G_h.(x_g - x_i), G_h = rho_i f_g/c0^2 with f_g the
+    ghost's body force (gfx, gfy from fill_ghosts), continues the parent's hydrostatic
+    gradient across the wall, so G_h is kept; the rest of the parent's gradient is
+    mirrored like a vector (normal component reversed, both for corner images). Then
+    psi_ij vanishes for hydrostatic fields across the wall as it does inside.
     """
     inv_c2 = 1.0 / (c0 * c0)
     for g in range(n):
         i = parent[g]
         k = kind[g]
-        hx = rho[i] * fx * inv_c2
-        hy = rho[i] * fy * inv_c2
+        hx = rho[i] * gfx[g] * inv_c2
+        hy = rho[i] * gfy[g] * inv_c2
         rx = grad_rho[i, 0] - hx
         ry = grad_rho[i, 1] - hy
         if k == LEFT or k == RIGHT or k >= CORNER_LB:
@@ -147,13 +159,13 @@ def ghost_density_gradients(parent, kind, n, rho, grad_rho, fx, fy, c0, out):
 
 
 @nb.njit(cache=True)
-def build_ghosts(x, y, u, v, p, rho, dv, length, height, reach, fx, fy, rho0, c0,
-                 gx, gy, gu, gv, gp, grho, gdv, parent, kind):
-    """M11: images of every particle within ``reach`` of a wall, with their fields, into
-    preallocated arrays (size from ``count_ghosts``); returns the count."""
+def build_ghosts(x, y, u, v, p, rho, dv, length, height, reach, frame, rho0, c0,
+                 gx, gy, gu, gv, gp, grho, gdv, gfx, gfy, parent, kind):
+    """M11: images of every particle within ``reach`` of a wall, with their fields and body
+    forces, into preallocated arrays (size from ``count_ghosts``); returns the count."""
     n = ghost_images(x, y, length, height, reach, parent, kind)
-    fill_ghosts(parent, kind, n, x, y, u, v, p, rho, dv, length, height, fx, fy, rho0, c0,
-                gx, gy, gu, gv, gp, grho, gdv)
+    fill_ghosts(parent, kind, n, x, y, u, v, p, rho, dv, length, height, frame, rho0, c0,
+                gx, gy, gu, gv, gp, grho, gdv, gfx, gfy)
     return n
 
 

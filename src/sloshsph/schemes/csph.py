@@ -2,7 +2,7 @@
 
 One evaluation = ghosts (M11) -> cell list -> pass 1 (Shepard sum M4, MLS moments M5,
 kappa test, M8 density) -> pass 2 (evolution equations M6/M7 with viscosity M9, the
-delta-SPH diffusion M10 and the body force M12). The compiled passes are free functions
+delta-SPH diffusion M10 and the body force M12, per particle M12b for a rotating tank). The compiled passes are free functions
 over plain arrays; the pair terms they sum are the small compiled functions of
 physics/pair.py, physics/mls.py and physics/kernels.py. The ``CSPH`` class only owns
 buffers and constants and calls them in order.
@@ -19,6 +19,7 @@ import numba as nb
 import numpy as np
 
 from ..physics.eos import pressure_from_density
+from ..physics.frame import as_frame, fill_body_force, force_at
 from ..physics.ghosts import count_ghosts, fill_ghosts, ghost_density_gradients, ghost_images
 from ..physics.kernels import Kernel, get_kernel, kernel_from_pair, kernel_pair, kernel_w
 from ..physics.mls import condition_number, mls_weight, sym3_inverse
@@ -180,7 +181,8 @@ def rates_pass(nf, x, y, u, v, p, dv, shep, binv, set_a, h, kind, visc_coef, rho
     D ln J/Dt = (1/c_i) sum (u_j - u_i).grad W_ij dV_j,
     Du/Dt = -(1/rho_i) sum (p_j/c_j + p_i/c_i) grad W_ij dV_j. Both add the Monaghan
     viscosity M9, f_v = alpha h c0 (rho0/rho_i) sum pi_ij grad W_ij dV_j (``viscosity_pi``),
-    and f (M12).
+    and the body force: (fx, fy) floats for a uniform one (M12), arrays of each
+    particle's for a rotating tank (M12b; ``force_at``).
 
     With ``delta_coef`` = delta h c0 > 0, the delta-SPH diffusion of M10 (docs/method.md
     §6, option 3) D_i = delta h c0 sum psi_ij.grad W_ij dV_j enters through
@@ -265,8 +267,8 @@ def rates_pass(nf, x, y, u, v, p, dv, shep, binv, set_a, h, kind, visc_coef, rho
                 apy += s * gy
         dl[i] = div - delta_coef * diff / rhoi
         visc = visc_coef * rho0 / rhoi
-        du[i] = -apx / rhoi + visc * avx + fx
-        dvel[i] = -apy / rhoi + visc * avy + fy
+        du[i] = -apx / rhoi + visc * avx + force_at(fx, i)
+        dvel[i] = -apy / rhoi + visc * avy + force_at(fy, i)
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
@@ -409,6 +411,8 @@ class CSPH:
         self.kind = np.empty(cap, dtype=np.int64)
         self.agrad = np.zeros((cap, 2))
         self.alam = np.ones(cap)
+        self.afx = np.empty(cap)  # body force (M12b): fluid first, then ghosts
+        self.afy = np.empty(cap)
 
     def begin_step(self) -> None:
         """The next evaluation rebuilds the neighbour structure; later ones reuse it."""
@@ -437,7 +441,9 @@ class CSPH:
         return ng
 
     def neighbourhood(self, x, y, u, v, logj, body_force) -> Neighbourhood:
-        """Ghosts (M11) for the current fluid state and the neighbour structure."""
+        """Ghosts (M11) for the current fluid state and the neighbour structure.
+
+        ``body_force``: the tank frame (physics/frame.py's Frame) or a uniform (fx, fy)."""
         nf = self.n_fluid
         dv = self.dv0 * np.exp(logj)
         rho = self.mass / dv
@@ -449,10 +455,10 @@ class CSPH:
         for dst, src in ((self.ax, x), (self.ay, y), (self.au, u), (self.av, v), (self.ap, p),
                          (self.arho, rho), (self.adv, dv)):
             dst[:nf] = src
-        fx, fy = body_force
         fill_ghosts(self.parent[nf:], self.kind[nf:], ng, x, y, u, v, p, rho, dv, self.length,
-                    self.height, fx, fy, self.rho0, self.c0, self.ax[nf:], self.ay[nf:],
-                    self.au[nf:], self.av[nf:], self.ap[nf:], self.arho[nf:], self.adv[nf:])
+                    self.height, tuple(as_frame(body_force)), self.rho0, self.c0, self.ax[nf:],
+                    self.ay[nf:], self.au[nf:], self.av[nf:], self.ap[nf:], self.arho[nf:],
+                    self.adv[nf:], self.afx[nf:], self.afy[nf:])
         if fresh:
             g = self.grid
             cell_start, order = build_cells(self.ax[:nt], self.ay[:nt], g.xmin, g.ymin, g.size,
@@ -497,17 +503,28 @@ class CSPH:
         du = np.empty(nf)
         dvel = np.empty(nf)
         dl = np.empty(nf)
-        fx, fy = body_force
+        fx, fy = self._fluid_body_force(x, y, u, v, as_frame(body_force))
         agrad = self.agrad[:nt]
         if self.delta > 0.0:
             agrad[:nf] = self.grad_rho
             ghost_density_gradients(self.parent[nf:nt], self.kind[nf:nt], nt - nf, self.arho,
-                                    self.grad_rho, fx, fy, self.c0, agrad[nf:])
+                                    self.grad_rho, self.afx[nf:nt], self.afy[nf:nt], self.c0,
+                                    agrad[nf:])
         rates_pass(nf, nbh.x, nbh.y, nbh.u, nbh.v, nbh.p, nbh.dv, shep, self.binv, self.set_a,
                    self.h, self.kernel.kind, self.visc_coef, self.rho0, fx, fy, nbh.nstart,
                    nbh.nidx, dl, du, dvel, self.delta_coef, self.arho[:nt], agrad,
                    self.mls_momentum, self.pair_s)
         return du, dvel, dl
+
+    def _fluid_body_force(self, x, y, u, v, frame):
+        """The body force of the fluid particles: the uniform (fx, fy) of a tank that does
+        not rotate as two floats (M12), else M12b per particle into afx[:nf], afy[:nf]."""
+        if frame.uniform:
+            return frame.bx, frame.by
+        nf = self.n_fluid
+        fx, fy = self.afx[:nf], self.afy[:nf]
+        fill_body_force(*frame, x, y, u, v, fx, fy)
+        return fx, fy
 
     def _shift_direction(self, nbh: Neighbourhood) -> None:
         """M16's vector without its factor, for the state of this evaluation."""

@@ -3,7 +3,7 @@
 
 A registered entry is a builder ``build(cfg, derived, state) -> scheme`` that reads what it
 needs from the validated configuration once. The scheme object it returns is what
-``sloshsph.model.Model`` drives: ``rates(x, y, u, v, logj, body_force)``,
+``sloshsph.model.Model`` drives: ``rates(x, y, u, v, logj, body_force)`` (body_force a physics.frame.Frame or a uniform (fx, fy)),
 ``begin_step()``, ``displacement_since_build(x, y)``, ``skin``, ``neighbourhood(...)``,
 ``surface_heights(xs, step)``, ``filtered_logj(...)``, ``set_a`` and ``last``.
 """
