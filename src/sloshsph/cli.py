@@ -118,7 +118,7 @@ def cmd_cases(args: argparse.Namespace) -> int:
         table.add_row(
             name,
             f"{d.fill_depth / length:.3f}",
-            f"{d.frequency_ratio:.3f}" if swaying else "-",
+            f"{d.frequency_ratio:.3f}" if d.omega > 0 else "-",
             f"{cfg.motion.amplitude / length:.3f}" if swaying else "-",
             cfg.description,
         )

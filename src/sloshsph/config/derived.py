@@ -15,7 +15,7 @@ from ..theory import natural_frequency
 if TYPE_CHECKING:  # only for annotations: the schema imports this module
     from .schema import Config
 
-__all__ = ["DERIVED_DOCS", "Derived", "derive", "fill_depth"]
+__all__ = ["DERIVED_DOCS", "Derived", "derive", "fill_depth", "initial_tilt", "pivot"]
 
 
 @dataclass(frozen=True)
@@ -24,9 +24,9 @@ class Derived:
 
     fill_depth: float = field(metadata={"doc": "m, H: tank.fill_depth or the tallest block top"})
     omega1: float = field(metadata={"doc": "rad/s, first natural frequency sqrt(g k1 tanh(k1 H)), k1 = pi/L"})
-    omega: float = field(metadata={"doc": "rad/s, forcing frequency (0 without motion)"})
-    period: float = field(metadata={"doc": "s, 2 pi/omega when swaying, else 2 pi/omega1"})
-    frequency_ratio: float = field(metadata={"doc": "1, omega/omega1 (0 without motion)"})
+    omega: float = field(metadata={"doc": "rad/s, forcing frequency of a sway or roll (else 0)"})
+    period: float = field(metadata={"doc": "s, 2 pi/omega when swaying or rolling, else 2 pi/omega1"})
+    frequency_ratio: float = field(metadata={"doc": "1, omega/omega1 (0 without periodic forcing)"})
     dx: float = field(metadata={"doc": "m, particle spacing"})
     h: float = field(metadata={"doc": "m, smoothing length smoothing_ratio*dx"})
     support: float = field(metadata={"doc": "m, kernel support radius (3h gaussian, 2h wendland)"})
@@ -50,14 +50,48 @@ def fill_depth(cfg: Config) -> float:
     return cfg.tank.fill_depth  # type: ignore[return-value]  # validated: one of the two is set
 
 
+def pivot(cfg: Config) -> tuple[float, float]:
+    """m, the rotation axis in tank coordinates: motion.pivot, or the centre of the bottom."""
+    if cfg.motion.pivot is not None:
+        return cfg.motion.pivot
+    return 0.5 * cfg.tank.length, 0.0
+
+
+def initial_tilt(cfg: Config) -> float:
+    """rad, theta(0): the roll's r(0) theta_a sin(phase) (0 with a ramp), a table's first
+    theta_deg; 0 for the other motions."""
+    m = cfg.motion
+    if m.kind == "roll" and m.ramp_periods == 0.0:
+        return math.radians(m.amplitude_deg) * math.sin(m.phase)
+    if m.kind == "table" and m.table is not None and m.table.theta_deg is not None:
+        return math.radians(m.table.theta_deg[0])
+    return 0.0
+
+
+def _wall_speed(cfg: Config, omega: float, depth: float) -> float:
+    """m/s, the largest speed of the wetted walls in the laboratory, U of the sound speed
+    (docs/method.md §10): A omega for sway; for a roll or a table, the pivot's speed plus
+    |theta'| times the farthest corner of the still fluid [0, L] x [0, H] from the pivot."""
+    m = cfg.motion
+    if m.kind == "sway":
+        return m.amplitude * omega
+    if m.kind not in ("roll", "table"):
+        return 0.0
+    px, py = pivot(cfg)
+    radius = max(math.hypot(x - px, y - py) for x in (0.0, cfg.tank.length) for y in (0.0, depth))
+    if m.kind == "roll":
+        return math.radians(m.amplitude_deg) * omega * radius
+    return m.table.chord_speed(radius) if m.table is not None else 0.0
+
+
 def derive(cfg: Config) -> Derived:
     """The Derived values of a validated configuration (``Config.derived()``)."""
     g, length = cfg.fluid.gravity, cfg.tank.length
     depth = fill_depth(cfg)
     omega1 = float(natural_frequency(1, length, depth, g))  # the one dispersion relation
     m = cfg.motion
-    swaying = m.kind == "sway"
-    if not swaying:
+    periodic = m.kind in ("sway", "roll")
+    if not periodic:
         omega = 0.0
     elif m.omega is not None:
         omega = m.omega
@@ -65,12 +99,12 @@ def derive(cfg: Config) -> Derived:
         omega = 2 * math.pi / m.period
     else:
         omega = m.frequency_ratio * omega1  # type: ignore[operator]
-    period = 2 * math.pi / (omega if swaying else omega1)
+    period = 2 * math.pi / (omega if periodic else omega1)
     n = cfg.numerics
     dx = n.dx if n.dx is not None else depth / n.particles_per_depth  # type: ignore[operator]
     h = n.smoothing_ratio * dx
     support = (3.0 if n.kernel == "gaussian" else 2.0) * h
-    c0 = n.sound_speed_factor * (2 * math.sqrt(g * depth) + (m.amplitude * omega if swaying else 0.0))
+    c0 = n.sound_speed_factor * (2 * math.sqrt(g * depth) + _wall_speed(cfg, omega, depth))
     nu = n.viscosity_alpha * h * c0 / 8
     reynolds = math.sqrt(g * depth) * depth / nu if nu > 0 else math.inf
     duration = cfg.run.duration if cfg.run.duration is not None else cfg.run.periods * period  # type: ignore[operator]

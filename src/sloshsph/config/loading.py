@@ -44,9 +44,19 @@ def load_config(case: str | os.PathLike = "C47", overrides: Mapping[str, Any] | 
     data.pop("derived", None)
     check_layer(data, where=f" (both set in {path})")
     data.setdefault("name", path.stem if path.name != "config.toml" else path.parent.name)
+    _anchor_motion_file(data, path.parent)
     if overrides:
         data = apply_overrides(data, overrides)
+        _anchor_motion_file(data, Path.cwd())  # a --set file is relative to where it was typed
     return validate(data)
+
+
+def _anchor_motion_file(data: dict[str, Any], base: Path) -> None:
+    """A relative ``motion.file`` made absolute from ``base`` (the case file's folder), so
+    that the configuration saved in a run folder names the same table wherever it is read."""
+    motion = data.get("motion")
+    if isinstance(motion, dict) and isinstance(motion.get("file"), str) and motion["file"]:
+        motion["file"] = os.path.abspath(base / motion["file"])
 
 
 def _resolve_case(case: str | os.PathLike) -> Path:

@@ -7,16 +7,20 @@ happens once, on the merged layers (:func:`validate`), and its errors name the d
 
 from __future__ import annotations
 
+import math
+import types
 from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar, Literal, Union, get_args, get_origin
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator,
+                      model_validator)
 
 from ..constants import GRAVITY
 from ..errors import ConfigError
-from .derived import Derived, derive, fill_depth
+from .derived import Derived, derive, fill_depth, initial_tilt, pivot
 from .layers import EXCLUSIVE_GROUPS, alternatives_message, apply_overrides
 from .messages import from_validation_error
+from .table import MotionTable, read_motion_table
 
 __all__ = ["Config", "validate"]
 
@@ -70,7 +74,8 @@ class _Section(BaseModel):
 def _is_tuple(annotation: Any) -> bool:
     if get_origin(annotation) is tuple:
         return True
-    return get_origin(annotation) is Union and any(_is_tuple(a) for a in get_args(annotation))
+    return (get_origin(annotation) in (Union, types.UnionType)
+            and any(_is_tuple(a) for a in get_args(annotation)))
 
 
 class Block(_Section):
@@ -127,23 +132,60 @@ class FluidConfig(_Section):
 
 
 class MotionConfig(_Section):
-    """Sway of the tank, x_T = A sin(omega t + phase); omega from exactly one of three keys."""
+    """Rigid motion of the tank (docs/method.md §8): sway x_T = A sin(omega t + phase), roll
+    theta = theta_a sin(omega t + phase) about a pivot (omega from exactly one of three
+    keys), or a measured motion read from a CSV table."""
 
     _section: ClassVar[str] = "motion"
 
-    kind: Literal["none", "sway"] = Field("sway", description='"none" (tank at rest) or "sway" (horizontal)')
+    kind: Literal["none", "sway", "roll", "table"] = Field(
+        "sway", description='"none" (tank at rest), "sway" (horizontal, amplitude), "roll" '
+        '(about pivot, amplitude_deg) or "table" (measured, from file)')
     amplitude: float = Field(0.03, ge=0, description="m, sway amplitude A")
+    amplitude_deg: float = Field(
+        4.0, ge=0, lt=90, description="deg, roll amplitude theta_a, counter-clockwise positive "
+        "(a positive angle lowers the left wall about a bottom-centre pivot)")
     frequency_ratio: float | None = Field(
-        1.0, gt=0, description="1, omega/omega1 (default; or give omega or period)"
+        1.0, gt=0, description="1, omega/omega1 of the sway or roll (default; or give omega or period)"
     )
     omega: float | None = Field(None, gt=0, description="rad/s, forcing angular frequency")
     period: float | None = Field(None, gt=0, description="s, forcing period 2 pi/omega")
-    phase: float = Field(0.0, description="rad, phase of the sway at t = 0")
+    phase: float = Field(0.0, description="rad, phase of the sway or roll at t = 0")
+    pivot: tuple[float, float] | None = Field(
+        None, description="m, [x, y] tank coordinates of the rotation axis (roll, table; default "
+        "[L/2, 0], the centre of the tank bottom)")
+    file: str | None = Field(
+        None, min_length=1, description='kind = "table": CSV relative to the case file (--set: '
+        "to the current directory); header row naming t (s) and any of x, y (m, pivot "
+        "displacement), theta_deg (deg, counter-clockwise positive); '#' lines are comments; "
+        "rows from t = 0 to at least run.duration")
     start: Literal["rest_in_lab", "rest_in_tank"] = Field(
         "rest_in_lab",
-        description='"rest_in_lab" (fluid velocity -A omega cos(phase) in tank axes) or "rest_in_tank"',
+        description='"rest_in_lab" (fluid at rest in the laboratory: tank-frame velocity '
+        "-(V_pivot + theta' z x r), -A omega cos(phase) for sway) or \"rest_in_tank\" (zero)",
     )
-    ramp_periods: float = Field(0.0, ge=0, description="periods, smooth amplitude ramp (0 = none)")
+    ramp_periods: float = Field(0.0, ge=0, description="periods, smooth amplitude ramp of a sway or roll (0 = none)")
+
+    _table: MotionTable | None = PrivateAttr(None)
+
+    @model_validator(mode="after")
+    def _read_table(self) -> MotionConfig:
+        """kind = "table": the CSV is read here, once (config/table.py)."""
+        if self.kind != "table":
+            return self
+        if self.file is None:
+            raise ConfigError('motion.kind = "table" needs motion.file, the CSV of the motion',
+                              key="motion.file")
+        if self.ramp_periods > 0:
+            raise ConfigError('does not apply to kind = "table" (ramp the table itself)',
+                              key="motion.ramp_periods")
+        self._table = read_motion_table(self.file)
+        return self
+
+    @property
+    def table(self) -> MotionTable | None:
+        """The motion table read from ``file`` (kind = "table"), else None."""
+        return self._table
 
 
 class InitialConfig(_Section):
@@ -170,7 +212,7 @@ class NumericsConfig(_Section):
     dx: float | None = Field(None, gt=0, description="m, particle spacing")
     smoothing_ratio: float = Field(1.33, ge=1.0, le=3.0, description="1, h/dx")
     sound_speed_factor: float = Field(
-        10.0, ge=1, description="1, c0 = factor*(2 sqrt(g H) + A omega)"
+        10.0, ge=1, description="1, c0 = factor*(2 sqrt(g H) + U), U the wall speed: A omega (sway), theta_a omega R (roll; R from the pivot to the still fluid's farthest corner), the rows' largest (table)"
     )
     courant: float = Field(2.0, gt=0, le=2.8, description="1, time step dt = courant*h/(c0 + max|u|), the force and viscous limits scaled alike (M14); default the integrator's: rk4 2.0, symplectic 0.5; at most its stability limit: rk4 2.8, symplectic 0.5")
     viscosity_alpha: float = Field(0.02, ge=0, description="1, artificial viscosity alpha, nu = alpha h c0/8")
@@ -353,11 +395,38 @@ class Config(_Section):
         if self.numerics.dx is not None and self.numerics.dx > depth / 4:
             raise ConfigError(f"{self.numerics.dx} m gives fewer than 4 particles across the fill "
                               f"depth {depth} m", key="numerics.dx")
+        self._check_motion(depth)
         return self
+
+    def _check_motion(self, depth: float) -> None:
+        """A table covers the run; a tank tilted at t = 0 still holds its level surface."""
+        m = self.motion
+        if m.kind == "table":
+            if self.run.duration is None:
+                raise ConfigError('motion.kind = "table" needs run.duration (s); a table has no '
+                                  "period for run.periods to count", key="run.duration")
+            if self.run.duration > m.table.end:
+                raise ConfigError(f"{self.run.duration:g} s runs past the end of the motion table "
+                                  f"{m.table.path} (t = {m.table.end:g} s)", key="run.duration")
+        tilt = initial_tilt(self)
+        if tilt == 0.0 or self.tank.fill_depth is None:
+            return
+        # the start is level in the laboratory (docs/method.md §10): y = H - (x - L/2) tan(theta0)
+        rise = abs(self.initial.standing_wave_amplitude) + 0.5 * self.tank.length * abs(math.tan(tilt))
+        if depth - rise <= 0.0 or depth + rise >= self.tank.height:
+            raise ConfigError(
+                f"the tank starts tilted by {math.degrees(tilt):.4g} deg, so the still surface, "
+                f"level in the laboratory, reaches {depth - rise:.4g} to {depth + rise:.4g} m at "
+                f"the walls: outside the tank (0, {self.tank.height}) m",
+                key="motion.file" if m.kind == "table" else "motion.phase")
 
     def derived(self) -> Derived:
         """Quantities computed from the configuration (SI), as saved in ``[derived]``."""
         return derive(self)
+
+    def pivot(self) -> tuple[float, float]:
+        """m, the rotation axis in tank coordinates: motion.pivot or [L/2, 0]."""
+        return pivot(self)
 
     def with_overrides(self, overrides: Mapping[str, Any]) -> Config:
         """A new Config with dotted-key overrides applied as one layer (see :func:`apply_overrides`)."""

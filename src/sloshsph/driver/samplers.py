@@ -27,19 +27,23 @@ class _SingleFileOutput:
 
 
 class ProbeOutput(_SingleFileOutput):
-    """Wave probes (M15) at cfg.probes.x: eta = y_s - H, and the tank displacement."""
+    """Wave probes (M15) at cfg.probes.x: eta = y_s - H, the tank (pivot) displacement
+    and, for a rotating tank, its angle theta."""
 
     name = "probes"
 
     def __init__(self, folder: Path, sim, attrs: dict, resume: int | None = None):
         self.x = np.asarray(sim.cfg.probes.x, float)
         self.schedule = Schedule(sim.cfg.probes.interval, k=resume or 0)
-        self.writer = ProbeWriter(folder / "probes.nc", self.x, attrs, resume_records=resume)
+        self.motion = sim.model.motion
+        self.writer = ProbeWriter(folder / "probes.nc", self.x, attrs, resume_records=resume,
+                                  theta=self.motion.rotates)
         self.depth = sim.derived.fill_depth
 
     def sample(self, sim) -> None:
         eta = sim.model.surface_heights(self.x) - self.depth
-        self.writer.append(sim.t, eta, sim.model.motion.displacement(sim.t))
+        theta = self.motion.angle(sim.t) if self.motion.rotates else 0.0
+        self.writer.append(sim.t, eta, self.motion.displacement(sim.t), theta)
 
 
 class SurfaceOutput(_SingleFileOutput):

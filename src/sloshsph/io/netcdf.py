@@ -23,7 +23,9 @@ __all__ = ["PARTICLE_FIELDS", "ParticleWriter", "ProbeWriter", "SurfaceWriter"]
 
 
 class ProbeWriter(RecordWriter):
-    """probes.nc: wave-probe elevations ``eta(probe_x, time)`` and ``tank_x(time)``.
+    """probes.nc: wave-probe elevations ``eta(probe_x, time)`` and ``tank_x(time)``, and
+    with ``theta`` (a rotating tank: motion.kind "roll" or "table") the tank's angle
+    ``theta(time)``.
 
     ``attrs`` must name the quantities needed to read the probes without the config
     (README, The run folder): omega, omega1, period, fill_depth, case. A None value among
@@ -43,6 +45,7 @@ class ProbeWriter(RecordWriter):
         flush_every: int = DEFAULT_FLUSH_EVERY,
         compress: bool = True,
         resume_records: int | None = None,
+        theta: bool = False,
     ) -> None:
         missing = [key for key in self.required_attrs if key not in attrs]
         if missing:
@@ -56,6 +59,8 @@ class ProbeWriter(RecordWriter):
             raise ValueError("ProbeWriter needs at least one probe position")
         self._eta: list[np.ndarray] = []
         self._tank_x: list[float] = []
+        self.theta = bool(theta)
+        self._theta: list[float] = []
         super().__init__(path, attrs, flush_every, compress, resume_records)
 
     def _define(self, ds: netCDF4.Dataset) -> None:
@@ -80,24 +85,35 @@ class ProbeWriter(RecordWriter):
             comment="NaN where the probe found no water",
         )
         self._data_var(
-            ds, "tank_x", ("time",), "m", "tank displacement x_T in the laboratory frame", (512,)
+            ds, "tank_x", ("time",), "m", "tank displacement x_T in the laboratory frame", (512,),
+            comment="a rolling tank: the x displacement of its pivot (zero for a roll)",
         )
+        if self.theta:
+            self._data_var(ds, "theta", ("time",), "rad",
+                           "tank angle, counter-clockwise from the laboratory", (512,))
 
-    def append(self, t: float, eta: np.ndarray, tank_x: float) -> None:
-        """Buffer one probe sample: eta per probe (m, NaN if dry) and tank position (m)."""
+    def append(self, t: float, eta: np.ndarray, tank_x: float, theta: float = 0.0) -> None:
+        """Buffer one probe sample: eta per probe (m, NaN if dry), tank position (m) and,
+        where the file has it, tank angle (rad)."""
         eta = float_vector(eta, self.probe_x.size, "eta")
         self._start_record(t)
         self._eta.append(eta)
         self._tank_x.append(float(tank_x))
+        self._theta.append(float(theta))
         self._end_record()
 
     def _block_data(self):
-        return {"eta": np.stack(self._eta, axis=1),
+        data = {"eta": np.stack(self._eta, axis=1),
                 "tank_x": np.asarray(self._tank_x, dtype=np.float64)}
+        if self.theta:
+            data["theta"] = np.asarray(self._theta, dtype=np.float64)
+        return data
 
     def _write_block(self, ds, start, stop, data):
         ds["eta"][:, start:stop] = data["eta"]
         ds["tank_x"][start:stop] = data["tank_x"]
+        if self.theta:
+            ds["theta"][start:stop] = data["theta"]
 
     def _check_layout(self, ds):
         same_coordinate(ds, "probe_x", self.probe_x, self.path)
@@ -105,6 +121,7 @@ class ProbeWriter(RecordWriter):
     def _clear_block(self):
         self._eta.clear()
         self._tank_x.clear()
+        self._theta.clear()
 
 
 class SurfaceWriter(RecordWriter):

@@ -47,7 +47,7 @@ def _config_columns(cfg: Config) -> dict[str, float]:
     length = cfg.tank.length
     swaying = cfg.motion.kind == "sway"
     return {
-        "frequency_ratio": d.frequency_ratio if swaying else math.nan,
+        "frequency_ratio": d.frequency_ratio if d.omega > 0 else math.nan,
         "depth_ratio": d.fill_depth / length,
         "amplitude_ratio": cfg.motion.amplitude / length if swaying else 0.0,
         "tank_length": length,
