@@ -60,10 +60,11 @@ def test_a_table_of_the_sway_gives_the_sway(tmp_path, one_thread):
     got = sloshsph.run(table, out=tmp_path / "table", quiet=True)
     assert got.summary["steps"] == ref.summary["steps"]
     a, b = ref.probes, got.probes
-    # the spline's acceleration error is (omega dt)^2/12 of the sway's at most (not-a-knot
-    # cubic, smooth data); the response is linear in the forcing, so the probes may differ
-    # by that fraction of their largest elevation: 2.8e-4 x 0.02 m = 5.6e-6 m. Measured
-    # 4.1e-9 m (dt = 0.02 s: 4.9e-8 m; dt = 0.005 s: 4.6e-10 m)
+    # the spline's acceleration error is about (omega dt)^2/12 of the sway's (not-a-knot
+    # cubic, smooth data, at the rows; docs/method.md M12d); the response is linear in the
+    # forcing, so the probes may differ by that fraction of their largest elevation:
+    # 2.8e-4 x 0.02 m = 5.6e-6 m. Measured 4.1e-9 m (dt = 0.02 s: 4.9e-8 m; dt = 0.005 s:
+    # 4.6e-10 m)
     tol = (omega * dt) ** 2 / 12 * np.abs(a.eta.values).max()
     assert np.abs(b.eta.values - a.eta.values).max() < tol
     # the records are at the table's knots, where the spline is the table
