@@ -19,7 +19,8 @@ from .schema import Config, validate
 
 __all__ = ["BUILTIN_CASES", "builtin_case_path", "load_config"]
 
-BUILTIN_CASES: tuple[str, ...] = ("C54", "C47", "C48", "Ccc", "bouscasse2013", "still", "dambreak")
+BUILTIN_CASES: tuple[str, ...] = ("C54", "C47", "C48", "Ccc", "bouscasse2013", "spheric10", "still",
+                                 "dambreak")
 """Names of the case files shipped in ``sloshsph/cases`` (Table 1 of the seed, then checks)."""
 
 _CASES_DIR = Path(__file__).resolve().parent.parent / "cases"
@@ -44,9 +45,19 @@ def load_config(case: str | os.PathLike = "C47", overrides: Mapping[str, Any] | 
     data.pop("derived", None)
     check_layer(data, where=f" (both set in {path})")
     data.setdefault("name", path.stem if path.name != "config.toml" else path.parent.name)
+    _anchor_motion_file(data, path.parent)
     if overrides:
         data = apply_overrides(data, overrides)
+        _anchor_motion_file(data, Path.cwd())  # a --set file is relative to where it was typed
     return validate(data)
+
+
+def _anchor_motion_file(data: dict[str, Any], base: Path) -> None:
+    """A relative ``motion.file`` made absolute from ``base`` (the case file's folder), so
+    that the configuration saved in a run folder names the same table wherever it is read."""
+    motion = data.get("motion")
+    if isinstance(motion, dict) and isinstance(motion.get("file"), str) and motion["file"]:
+        motion["file"] = os.path.abspath(base / motion["file"])
 
 
 def _resolve_case(case: str | os.PathLike) -> Path:
