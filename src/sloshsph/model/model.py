@@ -21,6 +21,7 @@ from ..integrators import dynamic_time_step, get_integrator
 from ..physics.eos import pressure_from_density
 from ..physics.ghosts import reflect_into_tank
 from ..physics.shifting import clamp_shift, shift_scale
+from ..physics.wall_loads import wall_loads, wall_nodes
 from ..schemes import get_scheme
 from .initial import initial_state, tank_motion
 
@@ -63,8 +64,8 @@ class Model:
     """A configured tank: ``state`` (ParticleState), ``motion``, ``scheme``, ``integrator``
     and the clock ``t``, ``steps``, ``dt``.
 
-    ``step(t_limit)`` advances one step; ``surface_heights``/``pressure`` measure the
-    current state; ``snapshot``/``restore`` carry it across a checkpoint.
+    ``step(t_limit)`` advances one step; ``surface_heights``, ``wall_pressure``,
+    ``wall_loads`` and ``pressure`` measure the current state; ``snapshot``/``restore`` carry it across a checkpoint.
     """
 
     def __init__(self, cfg):
@@ -85,6 +86,7 @@ class Model:
         # arrays), i.e. the last one the watchdog passed; saved on a failure
         self.previous = (self.t, self.steps, self.state.arrays())
         self._fresh_neighbourhood = False
+        self._wall_nodes = None
 
     # -- one step ------------------------------------------------------------------------
     def rates(self, t, st):
@@ -158,13 +160,38 @@ class Model:
                 position=(float(s.x[i]), float(s.y[i])))
 
     # -- measurements --------------------------------------------------------------------
-    def surface_heights(self, xs: np.ndarray) -> np.ndarray:
-        """M15 free-surface height (m above the floor) at each x, current state."""
+    def _measure(self):
+        """The scheme, its ghosts and neighbourhood up to date with the current state."""
         if not self._fresh_neighbourhood:
             s = self.state
             self.scheme.neighbourhood(s.x, s.y, s.u, s.v, s.logj, self.motion.body_force(self.t))
             self._fresh_neighbourhood = True
-        return self.scheme.surface_heights(np.asarray(xs, float), 0.5 * self.derived.dx)
+        return self.scheme
+
+    def surface_heights(self, xs: np.ndarray) -> np.ndarray:
+        """M15 free-surface height (m above the floor) at each x, current state."""
+        return self._measure().surface_heights(np.asarray(xs, float), 0.5 * self.derived.dx)
+
+    def wall_pressure(self, xs: np.ndarray, ys: np.ndarray, radius: float) -> np.ndarray:
+        """M17 gauge pressure (Pa) at wall points (xs, ys), averaged over ``radius`` (m);
+        0 where dry. Current state."""
+        p, _ = self._measure().wall_pressure(np.asarray(xs, float), np.asarray(ys, float), radius)
+        return p
+
+    def wall_loads(self, radius: float, point: tuple[float, float]) -> tuple[float, float, float]:
+        """M18: force (N/m) and moment (N m/m, about ``point``, counter-clockwise positive)
+        of the liquid on the tank, tank axes: the M17 pressure at nodes about dx apart on
+        every wall, lid included, integrated along the walls. Current state."""
+        nodes = self.wall_nodes
+        return wall_loads(self.wall_pressure(nodes.x, nodes.y, radius), nodes, *point)
+
+    @property
+    def wall_nodes(self):
+        """The quadrature nodes of ``wall_loads``: segments of about dx on every wall."""
+        if self._wall_nodes is None:
+            t = self.cfg.tank
+            self._wall_nodes = wall_nodes(t.length, t.height, self.derived.dx)
+        return self._wall_nodes
 
     def pressure(self) -> np.ndarray:
         """Particle pressures (Pa), M1."""

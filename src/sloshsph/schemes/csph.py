@@ -25,6 +25,7 @@ from ..physics.mls import condition_number, mls_weight, sym3_inverse
 from ..physics.neighbours import Grid, build_cells, cell_of, verlet_list
 from ..physics.pair import delta_psi, viscosity_pi
 from ..physics.shifting import shifting_pass, sym2_min_eigenvalue
+from ..physics.wall_pressure import sensor_pressures
 from .registry import register_scheme
 
 
@@ -316,7 +317,8 @@ class Neighbourhood:
 
     Arrays hold the fluid first, then the ghosts. ``nstart``/``nidx``: the CSR neighbour
     lists of the fluid particles (radius support + skin); ``cell_start``/``order``: the
-    cell list they came from (cells of side support + skin), reused by the probes.
+    cell list they came from (cells of side support + skin), reused by the probes;
+    ``body_force`` the (uniform) body force per unit mass the ghosts were filled with.
     """
 
     n_fluid: int
@@ -332,6 +334,7 @@ class Neighbourhood:
     order: np.ndarray
     nstart: np.ndarray
     nidx: np.ndarray
+    body_force: tuple[float, float] = (0.0, 0.0)
 
 
 class CSPH:
@@ -463,7 +466,8 @@ class CSPH:
         _, cell_start, order, nstart, nidx, _, _ = self._structure
         msum = self.arho[:nt] * self.adv[:nt]
         nb_ = Neighbourhood(nf, nt, self.ax[:nt], self.ay[:nt], self.au[:nt], self.av[:nt],
-                            self.ap[:nt], self.adv[:nt], msum, cell_start, order, nstart, nidx)
+                            self.ap[:nt], self.adv[:nt], msum, cell_start, order, nstart, nidx,
+                            (fx, fy))
         if not self._reuse:
             self._structure = None
         self.last = nb_
@@ -533,6 +537,24 @@ class CSPH:
                         nbh.y, nbh.dv, self.h, self.support, self.kernel.kind, nbh.cell_start,
                         nbh.order, g.xmin, g.ymin, g.size, g.ncx, g.ncy, out)
         return out
+
+    def wall_pressure(self, xs: np.ndarray, ys: np.ndarray, radius: float):
+        """M17 on the last neighbourhood: gauge pressure (Pa) at the wall points (xs, ys)
+        averaged over ``radius`` (at most the kernel support, so that the ghost layer and
+        the cell list cover it), and the Shepard sums there; 0 where dry."""
+        nbh = self.last
+        nt = nbh.n_total
+        fx, fy = nbh.body_force  # uniform today; M17 takes it per particle
+        xs = np.ascontiguousarray(xs, dtype=np.float64)
+        ys = np.ascontiguousarray(ys, dtype=np.float64)
+        p = np.empty(xs.size)
+        c = np.empty(xs.size)
+        g = self.grid
+        sensor_pressures(xs, ys, float(radius), self.kernel.support_factor, self.kernel.kind,
+                         nbh.x, nbh.y, nbh.p, self.arho[:nt], nbh.dv, np.full(nt, fx),
+                         np.full(nt, fy), nbh.cell_start, nbh.order, g.xmin, g.ymin, g.size,
+                         g.ncx, g.ncy, float(radius) + self.skin, p, c)
+        return p, c
 
 
 @register_scheme("csph")
