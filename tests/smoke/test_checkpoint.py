@@ -27,13 +27,15 @@ from sloshsph.io.checkpoint import (CHECKPOINT, PREVIOUS_CHECKPOINT, checkpoint_
 from sloshsph.io.runfolder import write_summary
 
 # C47 at 4 particles per depth (268 particles), one thread so that round-off is the same in
-# every run; probes every 0.5 ms so that the probe writer's own 200-record flushes (every
-# 0.1 s) fall between the checkpoints (every 0.15 s of simulated time)
+# every run; probes and wall pressure every 0.5 ms so that their writers' own 200-record
+# flushes (every 0.1 s) fall between the checkpoints (every 0.15 s of simulated time)
 KILL_CASE = {
     "numerics.particles_per_depth": 4,
     "run.duration": 0.3,
     "run.threads": 1,
     "probes.interval": 0.0005,
+    "pressure.points": [[0.0, 0.03], [0.5, 0.0], [1.0, 0.05]],
+    "pressure.interval": 0.0005,
     "output.surface_interval": 0.01,
     "output.snapshot_interval": 0.05,
     "checkpoint.interval": 0.15,
@@ -71,7 +73,7 @@ def _kill_itself_at(t_kill: float, cfg_overrides: dict, out, case: str = "C47") 
 
 
 def _assert_same_outputs(ref, other):
-    for name in ("probes", "surface", "particles"):
+    for name in ("probes", "surface", "particles", "pressure", "loads"):
         a, b = getattr(ref, name), getattr(other, name)
         # the same samples: no gap, no duplicate, the same times to the last bit (output
         # times are hit exactly, t = k * interval)
@@ -96,9 +98,10 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path, one_thread, ca
     assert summary["status"] == "running" and summary["checkpoint"]["t"] == pytest.approx(0.15)
     ckpt = read_checkpoint(out)
     assert ckpt["t"] == pytest.approx(0.15) and ckpt["steps"] == summary["checkpoint"]["steps"]
-    with xr.open_dataset(out / "probes.nc") as p:
-        # records past the checkpoint were flushed: the resume must drop them
-        assert float(p["time"][-1]) > ckpt["t"] + 0.05
+    for name in ("probes.nc", "pressure.nc", "loads.nc"):
+        with xr.open_dataset(out / name) as p:
+            # records past the checkpoint were flushed: the resume must drop them
+            assert float(p["time"][-1]) > ckpt["t"] + 0.05, name
     for name in ("surface.nc", "particles.nc"):
         with xr.open_dataset(out / name) as ds:
             assert ds.sizes["time"] >= 1

@@ -36,11 +36,19 @@ FUZZ = settings(max_examples=int(os.environ.get("SLOSHSPH_FUZZ_EXAMPLES", "60"))
                 suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
+def _section_model(info):
+    """The model of a table (also of an optional one, ``PressureConfig | None``), else None."""
+    for candidate in (info.annotation, *typing.get_args(info.annotation)):
+        if hasattr(candidate, "model_fields"):
+            return candidate
+    return None
+
+
 def _leaf_fields():
     """(dotted key, type kind, bounds) of every scalar-like configuration key."""
     out = []
     for section, info in Config.model_fields.items():
-        model = info.annotation if hasattr(info.annotation, "model_fields") else None
+        model = _section_model(info)
         items = model.model_fields.items() if model else [(None, info)]
         for name, field in items:
             key = f"{section}.{name}" if name else section
@@ -64,7 +72,7 @@ def _leaf_fields():
 
 LEAVES = _leaf_fields()
 KEYS = {key for key, _, _ in LEAVES}
-SECTIONS = [s for s, f in Config.model_fields.items() if hasattr(f.annotation, "model_fields")]
+SECTIONS = [s for s, f in Config.model_fields.items() if _section_model(f) is not None]
 
 
 def _toml(flat: dict) -> str:
@@ -271,7 +279,8 @@ def test_out_of_range_values_are_named(tmp_path_factory, capsys, item):
 @st.composite
 def contradiction(draw):
     """(flat config, keys one of which the message must name)."""
-    kind = draw(st.sampled_from(["alternatives", "depth", "band", "probe", "wave", "dx", "block"]))
+    kind = draw(st.sampled_from(["alternatives", "depth", "band", "probe", "wave", "dx", "block",
+                                 "sensor"]))
     if kind == "alternatives":
         group = draw(st.sampled_from([g for g in EXCLUSIVE_GROUPS if "tank.blocks" not in g]))
         a, b = draw(st.lists(st.sampled_from(group), min_size=2, max_size=2, unique=True))
@@ -293,6 +302,12 @@ def contradiction(draw):
         depth = draw(st.floats(0.01, 0.2))
         a = draw(st.floats(depth, 10 * depth)) * draw(st.sampled_from([1, -1]))
         return {"tank.fill_depth": depth, "initial.standing_wave_amplitude": a}, ("initial.standing_wave_amplitude",)
+    if kind == "sensor":  # a pressure sensor inside the liquid or outside the tank
+        x = draw(st.floats(-1.0, 2.0))
+        y = draw(st.floats(-1.0, 1.0))
+        assume(min(abs(x), abs(1.0 - x), abs(y), abs(0.5 - y)) > 1e-6)
+        return {"tank.length": 1.0, "tank.height": 0.5,
+                "pressure.points": [[0.0, 0.01], [x, y]]}, ("pressure.points",)
     if kind == "dx":  # fewer than 4 particles across the depth
         depth = draw(st.floats(0.01, 0.2))
         return {"tank.fill_depth": depth, "numerics.dx": draw(st.floats(depth / 4, depth, exclude_min=True))}, ("numerics.dx",)

@@ -444,3 +444,58 @@ def test_toml_omits_unused_alternatives_and_accepts_extra_derived_values():
     assert "frequency_ratio" not in parsed["motion"] and parsed["motion"]["omega"] == 2.0
     assert parsed["derived"]["n_fluid"] == 480
     assert "derived" not in tomllib.loads(config_to_toml(cfg))
+
+
+# --------------------------------------------------------------- [pressure] (issue 11)
+
+
+def test_no_pressure_table_records_no_wall_outputs(tmp_path):
+    from sloshsph.driver import Simulation
+    from sloshsph.driver.samplers import make_outputs
+
+    cfg = load_config("still", overrides={"numerics.particles_per_depth": 4, "tank.length": 0.3,
+                                          "probes.x": [0.1]})
+    assert cfg.pressure is None and "[pressure]" not in config_to_toml(cfg)
+    names = [o.name for o in make_outputs(tmp_path, Simulation.from_config(cfg), None)]
+    assert "pressure" not in names and "loads" not in names
+    cfg = cfg.with_overrides({"pressure.points": [[0.0, 0.03]], "pressure.loads": False})
+    names = [o.name for o in make_outputs(tmp_path, Simulation.from_config(cfg), None)]
+    assert "pressure" in names and "loads" not in names
+
+
+def test_sensor_points_on_every_wall_and_corner_are_accepted(tmp_path):
+    text = ('name = "s"\n[tank]\nlength = 1.0\nheight = 0.5\n[pressure]\n'
+            'points = [[0.0, 0.093], [1.0, 0.01], [0.3, 0.0], [0.7, 0.5], [0.0, 0.0], '
+            '[1.0, 0.5], [1e-10, 0.2]]\ninterval = 0.0005\n')
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    cfg = load_config(path)
+    assert cfg.pressure.points[0] == (0.0, 0.093) and cfg.pressure.interval == 0.0005
+    assert cfg.pressure.loads and cfg.pressure.radius is None
+    again = tmp_path / "again.toml"
+    again.write_text(config_to_toml(cfg))
+    assert load_config(again) == cfg
+
+
+@pytest.mark.parametrize("point, words", [
+    ([0.5, 0.1], "0.1 m from the nearest, the bottom (y = 0)"),
+    ([0.02, 0.3], "0.02 m from the nearest, the left wall (x = 0)"),
+    ([1.0000001, 0.2], "outside the tank"),
+    ([0.4, -0.01], "outside the tank"),
+])
+def test_sensor_off_the_walls_is_named(point, words):
+    with pytest.raises(ConfigError, match=r"pressure\.points\[1\]") as e:
+        load_config("C47", overrides={"pressure.points": [[0.0, 0.03], point]})
+    assert words in str(e.value) and str(point[0]) in str(e.value)
+
+
+def test_sensor_radius_between_two_spacings_and_the_support():
+    cfg = load_config("C47", overrides={"pressure.points": [[0.0, 0.03]]})
+    d = cfg.derived()
+    for ok in (2 * d.dx, d.support):
+        assert cfg.with_overrides({"pressure.radius": ok}).pressure.radius == ok
+    for bad in (1.9 * d.dx, 1.01 * d.support):
+        with pytest.raises(ConfigError, match=r"pressure\.radius.*2 dx, kernel support"):
+            cfg.with_overrides({"pressure.radius": bad})
+    with pytest.raises(ConfigError, match="records nothing"):
+        load_config("C47", overrides={"pressure.loads": False})

@@ -22,6 +22,7 @@ from sloshsph.io.netcdf import ParticleWriter, ProbeWriter, SurfaceWriter
 from sloshsph.io.runfolder import prepare_run_folder, setup_run_log, write_summary
 from sloshsph.io.runhandle import open_run
 from sloshsph.io.vtk import VTKSeriesWriter
+from sloshsph.io.wall_files import LoadsWriter, PressureWriter
 from sloshsph.report.plots import group_probes, plot_probes
 
 PROBE_X = np.array([0.01, 0.05, 0.95, 0.99])
@@ -187,6 +188,49 @@ def test_surface_round_trip(tmp_path):
         np.testing.assert_array_equal(ds["x"].values, x)
         np.testing.assert_array_equal(ds["time"].values, times)
         np.testing.assert_array_equal(ds["eta"].values, np.stack(profiles))
+
+
+def test_pressure_and_loads_round_trip_and_resume(tmp_path):
+    # README "Sensors and wall loads": p(point, time) in Pa with point_x, point_y and the
+    # coordinate point; fx, fy, moment(time); a resumed writer keeps the records its
+    # checkpoint counted and appends after them
+    points = np.array([[0.0, 0.093], [0.5, 0.0], [1.0, 0.5]])
+    times = 0.001 * np.arange(1, 8)
+    p = np.array([[200.0 + k, 580.0 - k, 0.0] for k in range(7)])
+    loads = [(0.5 * k, -590.0 + k, 0.1 * k) for k in range(7)]
+    with PressureWriter(tmp_path / "pressure.nc", points, {"case": "C47"}, flush_every=3) as w:
+        for t, row in zip(times, p):
+            w.append(t, row)
+    with LoadsWriter(tmp_path / "loads.nc", {"moment_x": 0.5, "moment_y": 0.0}, flush_every=3) as w:
+        for t, row in zip(times, loads):
+            w.append(t, *row)
+    with xr.open_dataset(tmp_path / "pressure.nc") as ds:
+        assert ds["p"].dims == ("point", "time") and ds["p"].attrs["units"] == "Pa"
+        assert list(ds["point"].values) == [0, 1, 2]
+        np.testing.assert_array_equal(ds["point_x"].values, points[:, 0])
+        np.testing.assert_array_equal(ds["point_y"].values, points[:, 1])
+        np.testing.assert_array_equal(ds["p"].values, p.T)
+        _assert_cf_attrs(ds)
+    with xr.open_dataset(tmp_path / "loads.nc") as ds:
+        assert {ds[n].attrs["units"] for n in ("fx", "fy")} == {"N m-1"}
+        assert ds.attrs["moment_x"] == 0.5
+        np.testing.assert_array_equal(np.stack([ds[n].values for n in ("fx", "fy", "moment")], 1),
+                                      np.array(loads))
+        _assert_cf_attrs(ds)
+    with PressureWriter(tmp_path / "pressure.nc", points, {}, resume_records=4) as w:
+        w.append(0.0045, [1.0, 2.0, 3.0])
+    with LoadsWriter(tmp_path / "loads.nc", {"moment_x": 0.5, "moment_y": 0.0},
+                     resume_records=4) as w:
+        w.append(0.0045, 1.0, 2.0, 3.0)
+    with xr.open_dataset(tmp_path / "pressure.nc") as ds:
+        np.testing.assert_array_equal(ds["time"].values, np.append(times[:4], 0.0045))
+        np.testing.assert_array_equal(ds["p"].values[:, -1], [1.0, 2.0, 3.0])
+    with xr.open_dataset(tmp_path / "loads.nc") as ds:
+        assert ds.sizes["time"] == 5 and float(ds["moment"][-1]) == 3.0
+    with pytest.raises(ValueError, match="point_x"):  # another run's sensors
+        PressureWriter(tmp_path / "pressure.nc", points[:2], {}, resume_records=4)
+    with pytest.raises(ValueError, match="moment_x"):
+        LoadsWriter(tmp_path / "other.nc", {})
 
 
 def test_particles_round_trip(tmp_path):

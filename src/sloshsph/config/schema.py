@@ -251,6 +251,46 @@ class ProbesConfig(_Section):
     interval: float = Field(0.005, gt=0, description="s between probe samples")
 
 
+#: m, how far a pressure sensor may lie from the wall it is on (a wall coordinate typed in
+#: decimal is exact to far better; the estimator M17 does not see 1e-9 m)
+ON_WALL_TOLERANCE = 1e-9
+
+
+class PressureConfig(_Section):
+    """Wall-pressure sensors and wall loads (docs/method.md §15): pressure.nc at the points,
+    loads.nc from the pressure integrated along the walls, both every interval. Nothing is
+    recorded without a [pressure] table."""
+
+    interval: float = Field(0.005, gt=0, description="s between pressure and load samples (each sample time is landed on exactly, docs/method.md §C9: an interval of a few time steps or less adds steps)")
+    radius: float | None = Field(
+        None, gt=0, description="m, radius over which a sensor averages the particles (M17), from 2 dx up to the kernel support (the default: 3h gaussian, 2h wendland)"
+    )
+    loads: bool = Field(True, description="also write loads.nc: force and moment of the liquid on the tank from the wall pressure (M18)")
+    points: tuple[tuple[float, float], ...] = Field(
+        (), description="m, [[x, y], ...] tank coordinates of the sensors, each on a wall (within 1e-9 m)"
+    )
+
+    @field_validator("points", mode="before")
+    @classmethod
+    def _pairs_as_tuples(cls, value: Any) -> Any:
+        if isinstance(value, (list, tuple)):  # TOML arrays are lists; strict wants tuples
+            return tuple(tuple(v) if isinstance(v, list) else v for v in value)
+        return value
+
+
+def _wall_point_problem(x: float, y: float, length: float, height: float) -> str | None:
+    """Why (x, y) is not on a wall of the tank [0, L] x [0, Ht] (None if it is)."""
+    tol = ON_WALL_TOLERANCE
+    if not (-tol <= x <= length + tol and -tol <= y <= height + tol):
+        return f"is outside the tank [0, {length}] x [0, {height}] m"
+    distances = {"left wall (x = 0)": abs(x), f"right wall (x = {length})": abs(length - x),
+                 "bottom (y = 0)": abs(y), f"lid (y = {height})": abs(height - y)}
+    wall, d = min(distances.items(), key=lambda item: item[1])
+    if d > tol:
+        return f"is not on a wall: {d:.6g} m from the nearest, the {wall}"
+    return None
+
+
 class OutputConfig(_Section):
     """What the run folder receives, and how often."""
 
@@ -316,6 +356,7 @@ class Config(_Section):
     output: OutputConfig = Field(default_factory=OutputConfig, description="run folder contents")
     checkpoint: CheckpointConfig = Field(default_factory=CheckpointConfig, description="checkpoints for resuming")
     watchdog: WatchdogConfig = Field(default_factory=WatchdogConfig, description="limits that stop an unstable run")
+    pressure: PressureConfig | None = Field(None, description="wall-pressure sensors and wall loads (none without this table)")
 
     @field_validator("name")
     @classmethod
@@ -353,7 +394,28 @@ class Config(_Section):
         if self.numerics.dx is not None and self.numerics.dx > depth / 4:
             raise ConfigError(f"{self.numerics.dx} m gives fewer than 4 particles across the fill "
                               f"depth {depth} m", key="numerics.dx")
+        if self.pressure is not None:
+            self._check_sensors()
         return self
+
+    def _check_sensors(self) -> None:
+        """[pressure]: every point on a wall, the radius between 2 dx and the kernel
+        support (M17, docs/method.md §15), something to record."""
+        pr = self.pressure
+        for k, (x, y) in enumerate(pr.points):
+            problem = _wall_point_problem(x, y, self.tank.length, self.tank.height)
+            if problem:
+                raise ConfigError(f"[{x}, {y}] m {problem}", key=f"pressure.points[{k}]")
+        if not pr.points and not pr.loads:
+            raise ConfigError("records nothing: give sensor points or keep pressure.loads = true",
+                              key="pressure.points")
+        if pr.radius is not None:
+            d = derive(self)
+            lo, hi = 2.0 * d.dx, d.support
+            if not lo * (1 - 1e-12) <= pr.radius <= hi * (1 + 1e-12):
+                raise ConfigError(f"{pr.radius} m is outside [2 dx, kernel support] = [{lo:.6g}, "
+                                  f"{hi:.6g}] m (the ghost layer covers the support; fewer than "
+                                  "2 dx leaves too few particles)", key="pressure.radius")
 
     def derived(self) -> Derived:
         """Quantities computed from the configuration (SI), as saved in ``[derived]``."""

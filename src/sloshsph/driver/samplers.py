@@ -1,5 +1,6 @@
 """Samplers: the outputs a simulation samples on their own schedules (probes, the
-free-surface field, particle snapshots), each backed by its writer in ``sloshsph.io``.
+free-surface field, particle snapshots, wall pressure and loads), each backed by its
+writer in ``sloshsph.io``.
 
 Each has ``name`` (its counter's key in a checkpoint), ``schedule``, ``sample(sim)``,
 ``flush()`` and ``close()``; a resumed output continues from its checkpoint's counter.
@@ -13,6 +14,7 @@ import numpy as np
 
 from ..io.netcdf import ParticleWriter, ProbeWriter, SurfaceWriter
 from ..io.vtk import VTKSeriesWriter
+from ..io.wall_files import LoadsWriter, PressureWriter
 from .schedule import Schedule
 
 
@@ -90,6 +92,54 @@ class SnapshotOutput:
                 self.vtk.close()
 
 
+def sensor_radius(sim) -> float:
+    """m, pressure.radius, or the kernel support (M17)."""
+    return sim.cfg.pressure.radius or sim.derived.support
+
+
+def moment_point(cfg) -> tuple[float, float]:
+    """Reference point of the wall moment (M18): the motion's pivot where it has one (roll
+    and table motions), else the centre of the tank's bottom."""
+    pivot = getattr(cfg.motion, "pivot", None)
+    return (float(pivot[0]), float(pivot[1])) if pivot is not None else (0.5 * cfg.tank.length, 0.0)
+
+
+class PressureOutput(_SingleFileOutput):
+    """Wall-pressure sensors (M17) at pressure.points: gauge pressure, 0 where dry."""
+
+    name = "pressure"
+
+    def __init__(self, folder: Path, sim, attrs: dict, resume: int | None = None):
+        points = np.asarray(sim.cfg.pressure.points, float)
+        self.x, self.y = points[:, 0], points[:, 1]
+        self.radius = sensor_radius(sim)
+        self.schedule = Schedule(sim.cfg.pressure.interval, k=resume or 0)
+        self.writer = PressureWriter(folder / "pressure.nc", points,
+                                     dict(attrs, sensor_radius=self.radius), resume_records=resume)
+
+    def sample(self, sim) -> None:
+        self.writer.append(sim.t, sim.model.wall_pressure(self.x, self.y, self.radius))
+
+
+class LoadsOutput(_SingleFileOutput):
+    """Force and moment of the liquid on the tank (M18): the M17 pressure at nodes about
+    dx apart on every wall, lid included, integrated along the walls."""
+
+    name = "loads"
+
+    def __init__(self, folder: Path, sim, attrs: dict, resume: int | None = None):
+        cfg = sim.cfg
+        self.radius = sensor_radius(sim)
+        self.point = moment_point(cfg)
+        self.schedule = Schedule(cfg.pressure.interval, k=resume or 0)
+        attrs = dict(attrs, sensor_radius=self.radius, node_spacing=sim.derived.dx,
+                     moment_x=self.point[0], moment_y=self.point[1], axes="tank")
+        self.writer = LoadsWriter(folder / "loads.nc", attrs, resume_records=resume)
+
+    def sample(self, sim) -> None:
+        self.writer.append(sim.t, *sim.model.wall_loads(self.radius, self.point))
+
+
 def make_outputs(folder: Path, sim, counters: dict | None) -> list:
     """The outputs the configuration asks for; ``counters`` (from a checkpoint) resume
     each at its sample count."""
@@ -102,6 +152,10 @@ def make_outputs(folder: Path, sim, counters: dict | None) -> list:
         kinds.append(SurfaceOutput)
     if cfg.output.snapshot_interval > 0:
         kinds.append(SnapshotOutput)
+    if cfg.pressure is not None and cfg.pressure.points:
+        kinds.append(PressureOutput)
+    if cfg.pressure is not None and cfg.pressure.loads:
+        kinds.append(LoadsOutput)
     outputs = []
     for kind in kinds:
         resume = None if counters is None else int(counters.get(kind.name, 0))

@@ -25,6 +25,8 @@ _HINTS = {
     "surface.nc": " (no surface profiles: was output.surface_interval = 0?)",
     "particles.nc": " (no particle snapshots: was output.snapshot_interval = 0?)",
     "summary.json": " (the run may still be going, or was killed before it ended)",
+    "pressure.nc": " (no wall-pressure sensors: was there a [pressure] table with points?)",
+    "loads.nc": " (no wall loads: was there a [pressure] table with loads = true?)",
 }
 
 
@@ -71,6 +73,16 @@ class RunHandle:
         return self._dataset("particles.nc")
 
     @cached_property
+    def pressure(self) -> xr.Dataset:
+        """pressure.nc: p(point, time) (Pa, gauge), point_x(point), point_y(point)."""
+        return self._dataset("pressure.nc")
+
+    @cached_property
+    def loads(self) -> xr.Dataset:
+        """loads.nc: fx(time), fy(time) (N/m), moment(time) (N m/m), attrs moment_x, moment_y."""
+        return self._dataset("loads.nc")
+
+    @cached_property
     def summary(self) -> dict[str, Any]:
         """summary.json: status, version, wall time, steps, diagnostics."""
         return json.loads(self.file("summary.json").read_text(encoding="utf-8"))
@@ -90,7 +102,8 @@ class RunHandle:
 
     def refresh(self) -> "RunHandle":
         """Forget cached contents so the next access re-reads the files."""
-        for name in ("probes", "surface", "particles", "summary", "config_text"):
+        for name in ("probes", "surface", "particles", "pressure", "loads", "summary",
+                     "config_text"):
             self.__dict__.pop(name, None)
         return self
 
