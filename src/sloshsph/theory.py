@@ -64,18 +64,47 @@ def _check_no_resonance(omega, omega_n, n):
         )
 
 
-def _modal_sum(x, t, length, depth, omega, gravity, n_modes, coefficient):
-    """Sum_n coefficient(n, omega_n, t) cos(k_n x) over odd modes, chunked to bound memory."""
-    x, t = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(t, dtype=float))
+def _modal_sum(x, t, length, depth, omega, gravity, n_modes, coefficient, y=None):
+    """Sum_n coefficient(n, omega_n, t) cos(k_n x) over odd modes, chunked to bound memory;
+    with ``y``, each mode times its depth profile cosh(k_n y)/cosh(k_n H)."""
+    x, t, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(t, dtype=float),
+                                  np.asarray(depth if y is None else y, dtype=float))
     n_all = _odd_modes(n_modes)
     _check_no_resonance(omega, natural_frequency(n_all, length, depth, gravity), n_all)
-    eta = np.zeros(x.shape)
+    total = np.zeros(x.shape)
     for start in range(0, n_all.size, _MODE_CHUNK):
         n = n_all[start:start + _MODE_CHUNK].reshape((-1,) + (1,) * x.ndim)
         k = wavenumber(n, length)
         omega_n = natural_frequency(n, length, depth, gravity)
-        eta += np.sum(coefficient(n, omega_n, t) * np.cos(k * x), axis=0)
-    return eta
+        # cosh(k y)/cosh(k H) without overflow
+        profile = np.exp(k * (y - depth)) * (1.0 + np.exp(-2.0 * k * y)) / (1.0 + np.exp(-2.0 * k * depth))
+        total += np.sum(coefficient(n, omega_n, t) * np.cos(k * x) * profile, axis=0)
+    return total
+
+
+def _sway_modes(amplitude, omega, gravity, start, phase):
+    """beta_n(n, omega_n, t) of the linear sway response eta = sum beta_n cos(k_n x)
+    (docs/method.md §V2) for the start convention ``start``."""
+    omega = float(omega)
+    if start == "steady":
+        def beta(n, omega_n, t):
+            p = 4.0 * omega_n**2 / (gravity * n**2 * np.pi**2)
+            return -p * amplitude * omega**2 * np.sin(omega * t + phase) / (omega_n**2 - omega**2)
+    elif start in ("rest_in_lab", "rest_in_tank"):
+        if phase != 0.0:
+            raise ValueError("phase must be 0 for the transient (start from rest) formulas")
+        impulsive = start == "rest_in_lab"
+
+        def beta(n, omega_n, t):
+            p = 4.0 * omega_n**2 / (gravity * n**2 * np.pi**2)
+            free = omega * omega_n if impulsive else omega**3 / omega_n
+            return p * amplitude * (free * np.sin(omega_n * t) - omega**2 * np.sin(omega * t)) \
+                / (omega_n**2 - omega**2)
+    else:
+        raise ValueError(
+            f"unknown start {start!r}; expected 'rest_in_lab', 'rest_in_tank' or 'steady'"
+        )
+    return beta  # per unit length L: beta_n = L * beta(n, omega_n, t)
 
 
 def linear_sway_elevation(x, t, length, depth, amplitude, omega, gravity=GRAVITY,
@@ -102,26 +131,40 @@ def linear_sway_elevation(x, t, length, depth, amplitude, omega, gravity=GRAVITY
 
     Returns an array of shape ``broadcast(x, t)``; same length unit as ``length``.
     """
-    omega = float(omega)
-    if start == "steady":
-        def coefficient(n, omega_n, t):
-            p = 4.0 * length * omega_n**2 / (gravity * n**2 * np.pi**2)
-            return -p * amplitude * omega**2 * np.sin(omega * t + phase) / (omega_n**2 - omega**2)
-    elif start in ("rest_in_lab", "rest_in_tank"):
-        if phase != 0.0:
-            raise ValueError("phase must be 0 for the transient (start from rest) formulas")
-        impulsive = start == "rest_in_lab"
+    beta = _sway_modes(amplitude, omega, gravity, start, phase)
+    return _modal_sum(x, t, length, depth, omega, gravity, n_modes,
+                      lambda n, omega_n, t: length * beta(n, omega_n, t))
 
-        def coefficient(n, omega_n, t):
-            p = 4.0 * length * omega_n**2 / (gravity * n**2 * np.pi**2)
-            free = omega * omega_n if impulsive else omega**3 / omega_n
-            return p * amplitude * (free * np.sin(omega_n * t) - omega**2 * np.sin(omega * t)) \
-                / (omega_n**2 - omega**2)
-    else:
-        raise ValueError(
-            f"unknown start {start!r}; expected 'rest_in_lab', 'rest_in_tank' or 'steady'"
-        )
-    return _modal_sum(x, t, length, depth, omega, gravity, n_modes, coefficient)
+
+def linear_sway_pressure(x, y, t, length, depth, amplitude, omega, gravity=GRAVITY,
+                         density=1000.0, start="rest_in_lab", phase=0.0, n_modes=400):
+    """Linear gauge pressure p(x, y, t) in a swaying tank, tank axes (docs/method.md §V10).
+
+    In the tank frame the fluid feels f = (-xdd_T, -g) (M12), so the linearised Bernoulli
+    equation with the relative potential phi and p = 0 on the free surface gives
+
+        p = rho g (H - y) - rho xdd_T (x - L/2)
+            - rho sum_{n odd} [xdd_T 4L/(n^2 pi^2) - g beta_n] cos(k_n x) cosh(k_n y)/cosh(k_n H),
+
+    beta_n the modes of ``linear_sway_elevation`` (same ``start`` and ``phase``). The
+    second term is the tank's acceleration pushing the liquid against the trailing wall;
+    the sum makes the pressure vanish (to first order) at the free surface: at y = H the
+    cosine series of x - L/2 cancels it and p = rho g eta. With ``start`` = "rest_in_lab"
+    the impulse at t = 0 is not represented (t > 0 only). Valid for y <= H.
+    """
+    beta = _sway_modes(amplitude, omega, gravity, start, phase)
+    omega = float(omega)
+
+    def acceleration(t):  # xdd_T
+        return -amplitude * omega**2 * np.sin(omega * t + phase)
+
+    def coefficient(n, omega_n, t):
+        return acceleration(t) * 4.0 * length / (n**2 * np.pi**2) \
+            - gravity * length * beta(n, omega_n, t)
+
+    dynamic = _modal_sum(x, t, length, depth, omega, gravity, n_modes, coefficient, y=y)
+    xdd = acceleration(np.asarray(t, dtype=float))
+    return density * (gravity * (depth - y) - xdd * (x - 0.5 * length) - dynamic)
 
 
 def linear_sway_steady_amplitude(x, length, depth, amplitude, omega, gravity=GRAVITY, n_modes=400):

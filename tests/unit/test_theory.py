@@ -195,6 +195,90 @@ def test_invalid_arguments():
                                      n_modes=0)
 
 
+# --- docs/method.md §V10: linear wall pressure of a swaying tank --------------------------
+# L = 1 m, H = 0.5 m, A = 0.02 m, omega = 0.7 omega1, rho = 1000 kg/m^3 (the validation run
+# of tests/validation/test_wall_pressure_sway.py)
+V10 = dict(length=1.0, depth=0.5, amplitude=0.02,
+           omega=0.7 * theory.natural_frequency(1, 1.0, 0.5, G), gravity=G)
+V10_STEADY_AMPLITUDE_PA = {(0.0, 0.25): 195.663, (0.0, 0.05): 182.065, (0.0, 0.45): 233.753}
+RHO = 1000.0
+
+
+def _pressure(x, y, t, start="steady", **kw):
+    return theory.linear_sway_pressure(x, y, t, **{**V10, **kw}, density=RHO, start=start)
+
+
+@pytest.mark.parametrize("point, amplitude", sorted(V10_STEADY_AMPLITUDE_PA.items()))
+def test_section10_steady_amplitudes(point, amplitude):
+    # docs/method.md §V10, printed to 3 decimals (Pa)
+    # the steady part is a harmonic: its amplitude from two samples a quarter period apart
+    t = np.array([0.0, 0.5 * np.pi / V10["omega"]])
+    dynamic = _pressure(*point, t) - RHO * G * (V10["depth"] - point[1])
+    assert np.hypot(*dynamic) == pytest.approx(amplitude, abs=2e-3)
+
+
+@pytest.mark.parametrize("start", ["rest_in_lab", "rest_in_tank", "steady"])
+def test_wall_pressure_boundary_conditions(start):
+    # p = rho g eta on y = H (so p = 0 on the displaced surface to first order); at the
+    # walls the liquid does not accelerate normally, dp/dx = rho f_x = -rho xdd_T; at the
+    # floor dp/dy = -rho g; p is harmonic (the potential's time derivative plus linear terms).
+    t = np.array([0.3, 1.1, 2.7])
+    xs = np.array([0.0, 0.05, 0.5, 0.93, 1.0])[:, None]
+    surface = _pressure(xs, V10["depth"], t[None, :], start)
+    eta = theory.linear_sway_elevation(xs, t[None, :], V10["length"], V10["depth"],
+                                       V10["amplitude"], V10["omega"], G, start=start)
+    # the cosine series of x - L/2 converges like 1/n^2 at y = H: 400 modes leave 0.07 Pa
+    np.testing.assert_allclose(surface, RHO * G * eta, atol=0.1)
+    xdd = -V10["amplitude"] * V10["omega"] ** 2 * np.sin(V10["omega"] * t)
+    d = 1e-5
+    for x0 in (0.0, V10["length"] - d):
+        for y in (0.1, 0.3, 0.45):
+            slope = (_pressure(x0 + d, y, t, start) - _pressure(x0, y, t, start)) / d
+            np.testing.assert_allclose(slope, -RHO * xdd, atol=0.05)
+    slope = (_pressure(0.3, d, t, start) - _pressure(0.3, 0.0, t, start)) / d
+    np.testing.assert_allclose(slope, -RHO * G, atol=0.05)
+    h = 1e-3
+    lap = (_pressure(0.4 + h, 0.2, t, start) + _pressure(0.4 - h, 0.2, t, start)
+           + _pressure(0.4, 0.2 + h, t, start) + _pressure(0.4, 0.2 - h, t, start)
+           - 4 * _pressure(0.4, 0.2, t, start)) / h**2
+    assert np.max(np.abs(lap)) < 1e-2  # Pa/m^2, against terms of order rho g k = 3e4
+
+
+def test_wall_pressure_balances_the_liquid_momentum():
+    # The side walls' pressure integrated over the depth is the horizontal force of the
+    # liquid on the tank, F_x = int_0^H [p(L, y) - p(0, y)] dy, and the liquid's momentum in
+    # tank axes obeys dP/dt = -M xdd_T - F_x with P = rho d/dt int x eta dx (mass
+    # conservation; the contribution above y = H is second order).
+    L_, H_ = V10["length"], V10["depth"]
+    t = np.linspace(0.4, 3.0, 5)
+    ys = np.linspace(0.0, H_, 801)[:, None]
+    fx = np.trapezoid(_pressure(L_, ys, t[None, :], "rest_in_tank")
+                      - _pressure(0.0, ys, t[None, :], "rest_in_tank"), ys[:, 0], axis=0)
+    xs = np.linspace(0.0, L_, 2001)[:, None]
+
+    def first_moment(tq):
+        eta = theory.linear_sway_elevation(xs, tq[None, :], L_, H_, V10["amplitude"],
+                                           V10["omega"], G, start="rest_in_tank")
+        return RHO * np.trapezoid(xs * eta, xs[:, 0], axis=0)
+
+    dt = 1e-3
+    dpdt = (first_moment(t + dt) - 2 * first_moment(t) + first_moment(t - dt)) / dt**2
+    xdd = -V10["amplitude"] * V10["omega"] ** 2 * np.sin(V10["omega"] * t)
+    mass = RHO * L_ * H_
+    np.testing.assert_allclose(fx, -mass * xdd - dpdt, atol=2e-3 * np.abs(mass * xdd).max())
+
+
+def test_wall_pressure_quasi_static_limit():
+    # omega -> 0: the surface tilts to eta(0) = (L/2) xdd_T/g and the left wall carries the
+    # hydrostatic pressure under it, rho g (H - y) + rho xdd_T L/2, at every depth.
+    omega = 1e-3
+    t = np.array([0.3, 1.0, 2.0]) / omega
+    xdd = -V10["amplitude"] * omega**2 * np.sin(omega * t)
+    for y in (0.0, 0.2, 0.4):
+        p = _pressure(0.0, y, t, omega=omega, n_modes=2000)
+        np.testing.assert_allclose(p - RHO * G * (V10["depth"] - y), RHO * xdd * 0.5, rtol=1e-3)
+
+
 # --- docs/method.md §V3: Tadjbakhsh & Keller third-order standing wave -----------------
 def test_critical_depth():
     # docs/method.md §V3: omega2 = 0 at kH = 1.05809, H/L = 0.33680.
