@@ -73,6 +73,44 @@ def test_mass_area_and_particles_inside(still):
     assert abs(area - s.volume.sum()) < 0.02 * sim.derived.dx * L
 
 
+def test_wall_sensors_hydrostatic(still):
+    # docs/method.md §15, M17, after 3 s of still water: sensors at mid-depth on both side
+    # walls within 1 % of rho0 g (H - y) (the issue's threshold; measured -0.36 % on both,
+    # the column's acoustic breathing at this instant); sensors above the surface and on
+    # the dry lid read 0 exactly.
+    sim, _ = still
+    L, dx, Ht = sim.cfg.tank.length, sim.derived.dx, sim.cfg.tank.height
+    xs = np.array([0.0, L, 0.0, L, 0.5 * L])
+    ys = np.array([0.5 * H, 0.5 * H, H + 2 * dx, H + 0.1, Ht])
+    p = sim.model.wall_pressure(xs, ys, sim.derived.support)
+    expected = sim.cfg.fluid.density * G * 0.5 * H
+    assert np.all(np.abs(p[:2] / expected - 1.0) < 0.01), p[:2] / expected
+    assert np.all(p[2:] == 0.0)
+
+
+def test_wall_loads_hydrostatic(still):
+    # M18 after 3 s of still water. The bottom carries rho0 g H L within 1 % (measured
+    # +0.27 %: the column's compression, M = 1.0012 rho0 H L, and its breathing); the net
+    # horizontal force and the moment about the bottom centre vanish by symmetry (measured
+    # 1e-11 and 1e-12 of M g and M g L); and the force balances the particles' momentum,
+    # force of the liquid on the tank = sum m (f - a), within 5e-3 M g (measured 1.5e-3
+    # vertically: the lattice bias of tests/conservation/test_momentum.py and the
+    # acoustic breathing, which the accelerations and the wall pressure see differently).
+    sim, _ = still
+    model, s = sim.model, sim.state
+    L, rho0 = sim.cfg.tank.length, sim.cfg.fluid.density
+    weight = s.mass.sum() * G
+    fx, fy, moment = model.wall_loads(sim.derived.support, (0.5 * L, 0.0))
+    nodes = model.wall_nodes
+    bottom = nodes.wall == "bottom"
+    p = model.wall_pressure(nodes.x[bottom], nodes.y[bottom], sim.derived.support)
+    assert abs(np.sum(p * nodes.ds[bottom]) / (rho0 * G * H * L) - 1.0) < 0.01
+    assert abs(fx) < 1e-6 * weight and abs(moment) < 1e-6 * weight * L
+    _, _, du, dv, _ = model.rates(sim.t, s.arrays())
+    assert abs(np.sum(s.mass * (-G - dv)) - fy) < 5e-3 * weight
+    assert abs(np.sum(s.mass * (0.0 - du)) - fx) < 5e-3 * weight
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("scheme", schemes.names())
 def test_still_water_stays_level_past_the_surface_mode(scheme):
