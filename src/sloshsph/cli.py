@@ -227,8 +227,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     report_p = commands.add_parser("report", help="figures, bore metrics and index.html for a run folder")
     report_p.add_argument("run", metavar="RUN", help="run folder (written by sloshsph run)")
-    report_p.add_argument("--experiment", metavar="FILE.csv",
-                          help="experiment probe record to overlay: columns t (s) or t_over_T, and eta (m)")
+    report_p.add_argument("--experiment", metavar="FILE.csv", action="append",
+                          help="experiment record to overlay: columns t (s) or t_over_T, and eta (m, "
+                               "a wave record) or p (Pa, a pressure record: needs the run's "
+                               "pressure sensors); once for each kind")
     report_p.set_defaults(func=cmd_report)
 
     scheduler_help = "address of a running dask scheduler, e.g. tcp://host:8786 (default: a local cluster)"

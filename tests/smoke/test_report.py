@@ -2,7 +2,8 @@
 
 One coarse C47 run is made per module: 4 particles per depth (268 particles), 2 periods,
 and a sound speed factor of 5 with Courant number 1.0 (still inside RK4's limit 2.8) to
-take a quarter of the default steps: about 10 s on 2 cores. The physics of such a run
+take a quarter of the default steps: about 10 s on 2 cores. It has two wall-pressure
+sensors and the wall loads ([pressure]). The physics of such a run
 is rough; these tests check the report's contract (files, embedding, JSON, exit
 statuses), and the metric definitions are tested on exact signals in test_analysis.py.
 """
@@ -23,7 +24,8 @@ from sloshsph.cli import main
 from sloshsph.errors import ExperimentError
 from sloshsph.report import load_experiment, write_report
 
-FIGURES = ("probes.png", "snapshots.png", "spacetime.png", "maxima.png", "animation.gif")
+FIGURES = ("probes.png", "snapshots.png", "spacetime.png", "pressure.png", "loads.png",
+           "maxima.png", "animation.gif")
 
 
 @pytest.fixture(scope="module")
@@ -33,6 +35,8 @@ def run_folder(tmp_path_factory):
         "numerics.sound_speed_factor": 5.0,
         "numerics.courant": 1.0,
         "run.periods": 2,
+        "pressure.points": [[0.0, 0.03], [1.0, 0.02]],
+        "pressure.interval": 0.005,
     })
     out = tmp_path_factory.mktemp("report") / "C47"
     sloshsph.run(cfg, out=out, quiet=True)
@@ -105,10 +109,41 @@ def test_experiment_overlay(run_folder, tmp_path):
     assert imread(out / "probes.png").size > 0
 
 
+def test_pressure_experiment_overlay(run_folder, tmp_path):
+    # A pressure record (t, p in Pa) goes on the first sensor's panel, a wave record on the
+    # probes' at the same time; one of each kind at most, and a pressure record needs the
+    # run's sensors.
+    handle = sloshsph.open_run(run_folder)
+    t = handle.pressure["time"].values[::10]
+    p = handle.pressure["p"].isel(point=0).values[::10]
+    csv_p = tmp_path / "sensor.csv"
+    csv_p.write_text("# wall sensor\nt,p\n" + "".join(f"{a},{b}\n" for a, b in zip(t, p)))
+    loaded = load_experiment(csv_p, handle.probes.attrs["period"])
+    assert loaded["kind"] == "pressure"
+    np.testing.assert_allclose(loaded["p"], p)
+    csv_eta = tmp_path / "probe.csv"
+    csv_eta.write_text("t,eta\n0,0\n1,0.01\n")
+    out = write_report(run_folder, [csv_eta, csv_p])
+    page = (out / "index.html").read_text(encoding="utf-8")
+    assert "experiment sensor.csv" in page and "experiment probe.csv" in page
+    with pytest.raises(ExperimentError, match="both pressure records"):
+        write_report(run_folder, [csv_p, csv_p])
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    for name in ("config.toml", "probes.nc", "summary.json"):
+        (bare / name).write_bytes((run_folder / name).read_bytes())
+    with pytest.raises(ExperimentError, match="no pressure.nc"):
+        write_report(bare, csv_p)
+    assert main(["report", str(run_folder), "--experiment", str(csv_eta),
+                 "--experiment", str(csv_p)]) == 0
+
+
 @pytest.mark.parametrize("text, problem", [
     ("time,eta\n0,0\n1,0\n", "neither of the time columns"),
     ("t,t_over_T,eta\n0,0,0\n1,1,0\n", "both of the time columns"),
     ("t,height\n0,0\n1,0\n", "no column 'eta'"),
+    ("t,eta,p\n0,0,1\n1,0,1\n", "both the columns 'eta' and 'p'"),
+    ("t,p\n0,0\n1,inf\n", "line 3, column 'p': 'inf' is not a finite number"),
     ("t,eta\n0,0\n1,abc\n", "line 3, column 'eta': 'abc' is not a number"),
     ("t,eta\n0,0\n1\n", "line 3: 1 fields"),
     ("t,eta\n0,0\n1,nan\n", "not a finite number"),

@@ -1,13 +1,15 @@
 """``sloshsph report RUN``: figures, bore metrics and one self-contained HTML page per run.
 
-``report`` writes ``RUN/report/`` (``write_report``; ``load_experiment`` reads an
-experiment's probe record to overlay); ``plots`` draws figures straight from run-folder
-files (``sloshsph.report.plots.plot_probes``, ``plot_snapshots``). The metrics themselves
+``report`` writes ``RUN/report/`` (``write_report``); ``experiment`` reads an
+experiment's probe or pressure record to overlay (``load_experiment``); ``plots`` and
+``walls`` draw figures straight from run-folder files (``sloshsph.report.plots.plot_probes``,
+``plot_snapshots``; the wall pressure and loads). The metrics themselves
 are ``sloshsph.analysis``.
 """
 
 from __future__ import annotations
 
-from .report import load_experiment, write_report
+from .experiment import load_experiment
+from .report import write_report
 
 __all__ = ["load_experiment", "write_report"]

@@ -16,7 +16,34 @@ import xarray as xr
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-__all__ = ["plot_probes", "plot_snapshots", "group_probes"]
+__all__ = ["plot_probes", "plot_snapshots", "group_probes", "new_figure", "time_panels"]
+
+
+def new_figure(width: float, height: float, **kwargs) -> Figure:
+    """A bare Figure on the Agg canvas (no pyplot state)."""
+    fig = Figure(figsize=(width, height), **kwargs)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def time_panels(axes, ylabels, t_over_T: np.ndarray, experiment=None, zero_line=True) -> None:
+    """Finish stacked panels of records against t/T: ``experiment`` = (t/T, values) drawn
+    dashed on the first panel, a zero line (unless ``zero_line`` is False), the label (one
+    for all, or one per panel), grid and legend on each, the run's span on the time axis
+    (however long the experiment's record)."""
+    if experiment is not None:
+        axes[0].plot(*experiment, color="k", lw=0.8, ls="--", label="experiment")
+    if isinstance(ylabels, str):
+        ylabels = [ylabels] * len(axes)
+    for ax, ylabel in zip(axes, ylabels):
+        if zero_line:
+            ax.axhline(0.0, color="0.6", lw=0.6, zorder=0)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, lw=0.3, alpha=0.5)
+        ax.legend(loc="upper left", fontsize="small")
+    axes[-1].set_xlabel("t / T")
+    if t_over_T.size > 1:
+        axes[-1].set_xlim(t_over_T[0], t_over_T[-1])
 
 
 def group_probes(probe_x: np.ndarray, tank_length: float | None = None) -> list[list[int]]:

@@ -8,6 +8,8 @@
 - ``spacetime.png``: eta(x, t)/H over the last periods, tracked bore fronts and lines of
   celerity sqrt(gH) and 2 sqrt(gH);
 - ``maxima.png``: per-period maxima at every probe (is the response steady?);
+- ``pressure.png``, ``loads.png``: the wall-pressure sensors (an experiment's pressure
+  record overlaid when given) and the wall loads, when the run recorded them;
 - ``animation.gif``: the free surface in the laboratory frame over the last period, the
   tank outline following its displacement tank_x(t);
 - ``metrics.json``: ``sloshsph.analysis.run_metrics``;
@@ -20,7 +22,6 @@ Figures use bare ``Figure`` objects on the Agg canvas (no pyplot state, no displ
 from __future__ import annotations
 
 import base64
-import csv
 import html
 import json
 import math
@@ -30,15 +31,15 @@ from typing import Any
 
 import numpy as np
 from matplotlib.animation import PillowWriter
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from ..analysis import period_windows, run_metrics, run_parameters
 from ..errors import ExperimentError
 from ..io.runhandle import RunHandle, open_run
-from .plots import group_probes, plot_snapshots
+from .experiment import load_experiment
+from .plots import group_probes, new_figure, plot_snapshots, time_panels
+from .walls import loads_figure, pressure_figure
 
-__all__ = ["load_experiment", "write_report"]
+__all__ = ["write_report"]
 
 #: Phases (fractions of the period) of the snapshot figure, within the last period.
 SNAPSHOT_PHASES = (0.0, 0.2, 0.4, 0.6, 0.8)
@@ -46,88 +47,7 @@ SNAPSHOT_PHASES = (0.0, 0.2, 0.4, 0.6, 0.8)
 GIF_FRAMES = 36
 
 
-# ----------------------------------------------------------------------- experiment CSV
-
-
-def load_experiment(path: str | os.PathLike, period: float | None = None) -> dict[str, np.ndarray]:
-    """Read an experiment's probe record: returns {"t_over_T": ..., "eta": ...} (eta in m).
-
-    The file is CSV with a header row; lines starting with ``#`` and blank lines are
-    skipped. Columns: ``eta`` (m above the still level) and exactly one time column, ``t``
-    (s, converted with ``period``) or ``t_over_T``. Other columns are ignored. Every value
-    must be a finite number, time strictly increasing, and |eta| at most 1 m (a record in
-    mm is refused rather than drawn 1000 times too large). Raises ExperimentError naming
-    the file, and the line and column where relevant.
-    """
-    path = Path(path)
-    name = str(path)
-    if not path.is_file():
-        what = "is not a file" if path.exists() else "does not exist"
-        raise ExperimentError(f"experiment file {name!r} {what}")
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as e:
-        raise ExperimentError(f"experiment file {name!r} cannot be read: {e}") from None
-    rows = [(n, row) for n, row in enumerate(csv.reader(text.splitlines()), start=1)
-            if row and any(cell.strip() for cell in row) and not row[0].lstrip().startswith("#")]
-    if not rows:
-        raise ExperimentError(f"experiment file {name!r} is empty (expected a header row "
-                              "with columns eta and t or t_over_T)")
-    header_line, header = rows[0]
-    columns = [cell.strip() for cell in header]
-    if "eta" not in columns:
-        raise ExperimentError(f"experiment file {name!r}: no column 'eta' in the header "
-                              f"(line {header_line}: {', '.join(columns)})")
-    has_t, has_tt = "t" in columns, "t_over_T" in columns
-    if has_t == has_tt:
-        what = "both" if has_t else "neither"
-        raise ExperimentError(f"experiment file {name!r} has {what} of the time columns 't' (s) "
-                              "and 't_over_T'; give exactly one")
-    time_col = "t" if has_t else "t_over_T"
-    i_time, i_eta = columns.index(time_col), columns.index("eta")
-    times, etas = [], []
-    for line, row in rows[1:]:
-        if len(row) != len(columns):
-            raise ExperimentError(f"experiment file {name!r}, line {line}: {len(row)} fields, "
-                                  f"the header has {len(columns)}")
-        for col, index, store in ((time_col, i_time, times), ("eta", i_eta, etas)):
-            cell = row[index].strip()
-            try:
-                value = float(cell)
-            except ValueError:
-                raise ExperimentError(f"experiment file {name!r}, line {line}, column {col!r}: "
-                                      f"{cell!r} is not a number") from None
-            if not math.isfinite(value):
-                raise ExperimentError(f"experiment file {name!r}, line {line}, column {col!r}: "
-                                      f"{cell!r} is not a finite number")
-            store.append(value)
-    if len(times) < 2:
-        raise ExperimentError(f"experiment file {name!r} has {len(times)} data rows; need at least 2")
-    t = np.array(times)
-    eta = np.array(etas)
-    bad = np.flatnonzero(np.diff(t) <= 0)
-    if bad.size:
-        line = rows[1 + int(bad[0]) + 1][0]
-        raise ExperimentError(f"experiment file {name!r}, line {line}: column {time_col!r} "
-                              "must increase strictly")
-    if np.max(np.abs(eta)) > 1.0:
-        raise ExperimentError(f"experiment file {name!r}: |eta| reaches {np.max(np.abs(eta)):g}; "
-                              "eta must be in metres (is the file in mm?)")
-    if time_col == "t":
-        if period is None or not (math.isfinite(period) and period > 0):
-            raise ExperimentError(f"experiment file {name!r} gives t in s but the run has no "
-                                  "forcing period to convert it; give t_over_T")
-        t = t / period
-    return {"t_over_T": t, "eta": eta}
-
-
 # ------------------------------------------------------------------------------ figures
-
-
-def _new_figure(width: float, height: float, **kwargs) -> Figure:
-    fig = Figure(figsize=(width, height), **kwargs)
-    FigureCanvasAgg(fig)
-    return fig
 
 
 def _probes_figure(handle: RunHandle, params: dict, png: Path, experiment=None) -> Path:
@@ -137,9 +57,9 @@ def _probes_figure(handle: RunHandle, params: dict, png: Path, experiment=None) 
     probe_x = ds["probe_x"].values.astype(float)
     eta = 1e3 * ds["eta"].transpose("probe_x", "time").values.astype(float)
     groups = group_probes(probe_x, L)
-    fig = _new_figure(9.0, 1.2 + 2.4 * len(groups), layout="constrained")
+    fig = new_figure(9.0, 1.2 + 2.4 * len(groups), layout="constrained")
     axes = fig.subplots(len(groups), 1, sharex=True, squeeze=False)[:, 0]
-    for n, (ax, group) in enumerate(zip(axes, groups)):
+    for ax, group in zip(axes, groups):
         # eta_1 is the probe nearer the wall, eta_2 the other (the paper's names).
         left = probe_x[group[0]] < 0.5 * L
         ordered = sorted(group, key=lambda i: probe_x[i] if left else L - probe_x[i])
@@ -147,16 +67,8 @@ def _probes_figure(handle: RunHandle, params: dict, png: Path, experiment=None) 
             d = probe_x[i] if left else L - probe_x[i]
             ax.plot(t, eta[i], lw=0.9, label=f"η{k + 1}: {100 * d:.3g} cm from the "
                     f"{'left' if left else 'right'} wall")
-        if experiment is not None and n == 0:
-            ax.plot(experiment["t_over_T"], 1e3 * experiment["eta"], color="k", lw=0.8, ls="--",
-                    label="experiment")
-        ax.axhline(0.0, color="0.6", lw=0.6, zorder=0)
-        ax.set_ylabel("η (mm)")
-        ax.grid(True, lw=0.3, alpha=0.5)
-        ax.legend(loc="upper left", fontsize="small")
-    axes[-1].set_xlabel("t / T")
-    if t.size > 1:
-        axes[-1].set_xlim(t[0], t[-1])  # the run's span, however long the experiment's record
+    time_panels(axes, "η (mm)", t, None if experiment is None else
+                (experiment["t_over_T"], 1e3 * experiment["eta"]))
     fig.suptitle(f"{params['case']}: wave probes (H = {params['fill_depth']:g} m, "
                  f"T = {T:.4g} s)")
     fig.savefig(png, dpi=110)
@@ -189,7 +101,7 @@ def _spacetime_figure(handle: RunHandle, params: dict, metrics: dict, png: Path)
     window = (metrics.get("celerity") or {}).get("window_s") or [ts[0], ts[-1]]
     sel = (ts >= window[0]) & (ts <= window[1])
     ts, es = ts[sel], es[sel]
-    fig = _new_figure(7.0, 6.5, layout="constrained")
+    fig = new_figure(7.0, 6.5, layout="constrained")
     ax = fig.subplots()
     limit = max(float(np.nanmax(np.abs(es))) if np.any(np.isfinite(es)) else 1.0, 1e-6)
     mesh = ax.pcolormesh(xs, ts / T, es, cmap="RdBu_r", vmin=-limit, vmax=limit, shading="nearest")
@@ -221,7 +133,7 @@ def _spacetime_figure(handle: RunHandle, params: dict, metrics: dict, png: Path)
 
 
 def _maxima_figure(metrics: dict, params: dict, png: Path) -> Path:
-    fig = _new_figure(7.0, 3.6, layout="constrained")
+    fig = new_figure(7.0, 3.6, layout="constrained")
     ax = fig.subplots()
     for probe in metrics["probes"]:
         values = [np.nan if v is None else v for v in probe["period_maxima_over_H"]]
@@ -260,7 +172,7 @@ def _animation(handle: RunHandle, params: dict, gif: Path, frames: int = GIF_FRA
     # Vertical scale exaggerated twice: a shallow layer is otherwise a few pixels high.
     exaggeration = 2.0
     width = L + 2 * swing + 0.04
-    fig = _new_figure(10.0, 1.3 + 0.9 * 10.0 * exaggeration * (top + 0.005) / width)
+    fig = new_figure(10.0, 1.3 + 0.9 * 10.0 * exaggeration * (top + 0.005) / width)
     ax = fig.add_axes((0.07, 0.22, 0.9, 0.66))
     ax.set_xlim(-swing - 0.02, L + swing + 0.02)
     ax.set_ylim(-0.005, top)
@@ -368,19 +280,45 @@ def _run_parameters(handle: RunHandle) -> dict[str, Any]:
     return params
 
 
-def write_report(run_path: str | os.PathLike, experiment_csv: str | os.PathLike | None = None) -> Path:
+def _experiments(paths, handle: RunHandle, period: float) -> dict[str, tuple[dict, str]]:
+    """The experiment records by kind ("wave", "pressure"): (record, file name). At most one
+    of each; a pressure record needs the run's pressure.nc."""
+    if paths is None:
+        return {}
+    if isinstance(paths, (str, os.PathLike)):
+        paths = [paths]
+    found: dict[str, tuple[dict, str]] = {}
+    for path in paths:
+        record = load_experiment(path, period)
+        kind = record["kind"]
+        if kind in found:
+            raise ExperimentError(f"experiment files {found[kind][1]!r} and {Path(path).name!r} "
+                                  f"are both {kind} records; give at most one of each")
+        if kind == "pressure" and not (handle.path / "pressure.nc").is_file():
+            raise ExperimentError(f"experiment file {str(path)!r} is a pressure record but run "
+                                  f"folder {str(handle.path)!r} has no pressure.nc to compare "
+                                  "it with (no [pressure] sensors)")
+        found[kind] = (record, Path(path).name)
+    return found
+
+
+def write_report(run_path: str | os.PathLike, experiment_csv=None) -> Path:
     """Write ``RUN/report/`` (figures, metrics.json, index.html); returns that folder.
 
-    ``experiment_csv``: an experiment's probe record to overlay on the left wall's probes
-    (``load_experiment`` describes the format). Raises FileNotFoundError if ``run_path``
-    is not a run folder (or lacks probes.nc) and ExperimentError for a bad CSV, both
-    before anything is written. Figures that need surface.nc or particles.nc are left out
-    (with a note in the page) when the run wrote none.
+    ``experiment_csv``: one path or a list of paths of experiment records
+    (``load_experiment`` describes the format), at most one wave record, overlaid on the
+    left wall's probes, and one pressure record, overlaid on the first pressure sensor.
+    Raises FileNotFoundError if ``run_path`` is not a run folder (or lacks probes.nc) and
+    ExperimentError for a bad CSV, both before anything is written. Figures that need
+    surface.nc, particles.nc, pressure.nc or loads.nc are left out (with a note in the page
+    for the first two) when the run wrote none.
     """
     handle = open_run(run_path)
     handle.file("probes.nc")
     params = _run_parameters(handle)
-    experiment = load_experiment(experiment_csv, params["period"]) if experiment_csv else None
+    experiments = _experiments(experiment_csv, handle, params["period"])
+    wave, wave_name = experiments.get("wave", (None, ""))
+    pressure, pressure_name = experiments.get("pressure", (None, ""))
 
     out = handle.path / "report"
     out.mkdir(exist_ok=True)
@@ -390,9 +328,9 @@ def write_report(run_path: str | os.PathLike, experiment_csv: str | os.PathLike 
 
     figures: list[tuple[Path, str]] = []
     notes: list[str] = []
-    figures.append((_probes_figure(handle, params, out / "probes.png", experiment),
+    figures.append((_probes_figure(handle, params, out / "probes.png", wave),
                     "Wave probes η1 (1 cm) and η2 (5 cm) from each wall against t/T"
-                    + (f"; dashed: experiment {Path(experiment_csv).name}" if experiment else "")))
+                    + (f"; dashed: experiment {wave_name}" if wave else "")))
     has_particles = (handle.path / "particles.nc").is_file()
     has_surface = (handle.path / "surface.nc").is_file()
     if has_particles:
@@ -406,6 +344,14 @@ def write_report(run_path: str | os.PathLike, experiment_csv: str | os.PathLike 
                         "dotted lines run at √(gH) and 2√(gH) from each tracked front's start"))
     else:
         notes.append("no surface.nc: no space-time field or bore celerity")
+    if (handle.path / "pressure.nc").is_file():
+        figures.append((pressure_figure(handle, params, out / "pressure.png", pressure),
+                        "Wall-pressure sensors (gauge, docs/method.md M17) against t/T"
+                        + (f"; dashed: experiment {pressure_name}" if pressure else "")))
+    if (handle.path / "loads.nc").is_file():
+        figures.append((loads_figure(handle, params, out / "loads.png"),
+                        "Force of the liquid on the tank per unit breadth and its moment, from "
+                        "the wall pressure integrated along the walls (docs/method.md M18)"))
     figures.append((_maxima_figure(metrics, params, out / "maxima.png"),
                     "Per-period maxima at each probe: the steady state is reached when they stop changing"))
     if has_particles:
