@@ -123,9 +123,11 @@ def test_pressure_experiment_overlay(run_folder, tmp_path):
     np.testing.assert_allclose(loaded["p"], p)
     csv_eta = tmp_path / "probe.csv"
     csv_eta.write_text("t,eta\n0,0\n1,0.01\n")
-    out = write_report(run_folder, [csv_eta, csv_p])
-    page = (out / "index.html").read_text(encoding="utf-8")
+    assert main(["report", str(run_folder), "--experiment", str(csv_eta),
+                 "--experiment", str(csv_p)]) == 0
+    page = (run_folder / "report" / "index.html").read_text(encoding="utf-8")
     assert "experiment sensor.csv" in page and "experiment probe.csv" in page
+    # refused before anything is drawn
     with pytest.raises(ExperimentError, match="both pressure records"):
         write_report(run_folder, [csv_p, csv_p])
     bare = tmp_path / "bare"
@@ -134,8 +136,6 @@ def test_pressure_experiment_overlay(run_folder, tmp_path):
         (bare / name).write_bytes((run_folder / name).read_bytes())
     with pytest.raises(ExperimentError, match="no pressure.nc"):
         write_report(bare, csv_p)
-    assert main(["report", str(run_folder), "--experiment", str(csv_eta),
-                 "--experiment", str(csv_p)]) == 0
 
 
 @pytest.mark.parametrize("text, problem", [
