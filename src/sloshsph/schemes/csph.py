@@ -19,13 +19,14 @@ import numba as nb
 import numpy as np
 
 from ..physics.eos import pressure_from_density
-from ..physics.frame import as_frame, fill_body_force, force_at
+from ..physics.frame import Frame, as_frame, fill_body_force, force_at
 from ..physics.ghosts import count_ghosts, fill_ghosts, ghost_density_gradients, ghost_images
 from ..physics.kernels import Kernel, get_kernel, kernel_from_pair, kernel_pair, kernel_w
 from ..physics.mls import condition_number, mls_weight, sym3_inverse
 from ..physics.neighbours import Grid, build_cells, cell_of, verlet_list
 from ..physics.pair import delta_psi, viscosity_pi
 from ..physics.shifting import shifting_pass, sym2_min_eigenvalue
+from ..physics.wall_pressure import sensor_pressures
 from .registry import register_scheme
 
 
@@ -318,7 +319,8 @@ class Neighbourhood:
 
     Arrays hold the fluid first, then the ghosts. ``nstart``/``nidx``: the CSR neighbour
     lists of the fluid particles (radius support + skin); ``cell_start``/``order``: the
-    cell list they came from (cells of side support + skin), reused by the probes.
+    cell list they came from (cells of side support + skin), reused by the probes;
+    ``frame`` the tank frame (physics/frame.py) the ghosts were filled with (M12b).
     """
 
     n_fluid: int
@@ -334,6 +336,7 @@ class Neighbourhood:
     order: np.ndarray
     nstart: np.ndarray
     nidx: np.ndarray
+    frame: Frame = Frame(0.0, 0.0)
 
 
 class CSPH:
@@ -445,6 +448,7 @@ class CSPH:
 
         ``body_force``: the tank frame (physics/frame.py's Frame) or a uniform (fx, fy)."""
         nf = self.n_fluid
+        frame = as_frame(body_force)
         dv = self.dv0 * np.exp(logj)
         rho = self.mass / dv
         p = pressure_from_density(rho, self.rho0, self.c0)
@@ -456,7 +460,7 @@ class CSPH:
                          (self.arho, rho), (self.adv, dv)):
             dst[:nf] = src
         fill_ghosts(self.parent[nf:], self.kind[nf:], ng, x, y, u, v, p, rho, dv, self.length,
-                    self.height, tuple(as_frame(body_force)), self.rho0, self.c0, self.ax[nf:],
+                    self.height, tuple(frame), self.rho0, self.c0, self.ax[nf:],
                     self.ay[nf:], self.au[nf:], self.av[nf:], self.ap[nf:], self.arho[nf:],
                     self.adv[nf:], self.afx[nf:], self.afy[nf:])
         if fresh:
@@ -469,7 +473,8 @@ class CSPH:
         _, cell_start, order, nstart, nidx, _, _ = self._structure
         msum = self.arho[:nt] * self.adv[:nt]
         nb_ = Neighbourhood(nf, nt, self.ax[:nt], self.ay[:nt], self.au[:nt], self.av[:nt],
-                            self.ap[:nt], self.adv[:nt], msum, cell_start, order, nstart, nidx)
+                            self.ap[:nt], self.adv[:nt], msum, cell_start, order, nstart, nidx,
+                            frame)
         if not self._reuse:
             self._structure = None
         self.last = nb_
@@ -550,6 +555,31 @@ class CSPH:
                         nbh.y, nbh.dv, self.h, self.support, self.kernel.kind, nbh.cell_start,
                         nbh.order, g.xmin, g.ymin, g.size, g.ncx, g.ncy, out)
         return out
+
+    def wall_pressure(self, xs: np.ndarray, ys: np.ndarray, radius: float):
+        """M17 on the last neighbourhood: gauge pressure (Pa) at the wall points (xs, ys)
+        averaged over ``radius`` (at most the kernel support, so that the ghost layer and
+        the cell list cover it), and the Shepard sums there; 0 where dry."""
+        nbh = self.last
+        nt = nbh.n_total
+        nf = nbh.n_fluid
+        # M17 carries each particle's pressure to the point with its own body force (M12b):
+        # the fluid's from the frame, the ghosts' as fill_ghosts took it at the wall point
+        fx = np.empty(nt)
+        fy = np.empty(nt)
+        fill_body_force(*nbh.frame, nbh.x[:nf], nbh.y[:nf], nbh.u[:nf], nbh.v[:nf], fx[:nf],
+                        fy[:nf])
+        fx[nf:] = self.afx[nf:nt]
+        fy[nf:] = self.afy[nf:nt]
+        xs = np.ascontiguousarray(xs, dtype=np.float64)
+        ys = np.ascontiguousarray(ys, dtype=np.float64)
+        p = np.empty(xs.size)
+        c = np.empty(xs.size)
+        g = self.grid
+        sensor_pressures(xs, ys, float(radius), self.kernel.support_factor, self.kernel.kind,
+                         nbh.x, nbh.y, nbh.p, self.arho[:nt], nbh.dv, fx, fy, nbh.cell_start, nbh.order, g.xmin, g.ymin, g.size,
+                         g.ncx, g.ncy, float(radius) + self.skin, p, c)
+        return p, c
 
 
 @register_scheme("csph")
