@@ -242,17 +242,46 @@ def _fake_killed_run(folder, overrides=None):
     return sim
 
 
-@pytest.mark.parametrize("prepare, words", [
-    (lambda f: None, "not a sloshsph run folder"),
-    (lambda f: (f / "config.toml").write_text(config_to_toml(load_config("still"))), "no checkpoint"),
-])
-def test_resume_of_what_is_not_a_resumable_run(tmp_path, capsys, prepare, words):
+def test_resume_of_what_is_not_a_run_folder(tmp_path, capsys):
     folder = tmp_path / "run"
     folder.mkdir()
-    prepare(folder)
     assert main(["run", "--resume", str(folder)]) == 2
     err = capsys.readouterr().err
-    assert words in err and err.count("\n") == 1 and "Traceback" not in err
+    assert "not a sloshsph run folder" in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_resume_before_the_first_checkpoint_starts_again_from_zero(tmp_path):
+    # a run killed before its first checkpoint: config.toml, summary 'running', outputs
+    # begun, no checkpoint. Its resume runs it from t = 0 with the saved configuration
+    # (issue 12), to the records of an uninterrupted run of the same configuration
+    over = {"run.duration": 0.05, "probes.interval": 0.01}
+    folder = tmp_path / "killed"
+    ref = tmp_path / "ref"
+    sim = _small_sim(**over)
+    cfg = sim.cfg
+    assert main(["run", "--quiet", "--out", str(ref), "--set", "run.duration=0.05",
+                 "--set", "probes.interval=0.01", "--set", "numerics.particles_per_depth=4",
+                 "--set", "tank.length=0.3", "--set", "probes.x=[0.1]", "still"]) == 0
+    from sloshsph.driver.launch import derived_table
+    from sloshsph.driver.samplers import make_outputs
+
+    folder.mkdir()
+    (folder / "config.toml").write_text(config_to_toml(cfg, derived_table(sim)))
+    write_summary(folder / "summary.json", {"status": "running"})
+    for o in make_outputs(folder, sim, None):
+        o.close()
+    # a resume may not change the physics even here
+    with pytest.raises(sloshsph.ConfigError) as err:
+        sloshsph.resume(folder, {"numerics.viscosity_alpha": 0.05}, quiet=True)
+    assert err.value.key == "numerics.viscosity_alpha"
+    assert main(["run", "--resume", str(folder), "--quiet", "--set", "run.threads=1"]) == 0
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["status"] == "completed"
+    assert summary["resumed"][-1]["from_t"] == 0.0 and summary["resumed"][-1]["checkpoint"] is None
+    assert "before its first checkpoint" in (folder / "log.txt").read_text()
+    with xr.open_dataset(folder / "probes.nc") as a, xr.open_dataset(ref / "probes.nc") as b:
+        assert a.sizes["time"] == b.sizes["time"] == 6
+        np.testing.assert_allclose(a["eta"].values, b["eta"].values, rtol=0, atol=1e-12)
 
 
 def test_resume_refuses_a_changed_configuration_or_a_live_run(tmp_path, capsys):

@@ -27,8 +27,8 @@ from pathlib import Path
 from ..version import __version__
 from ..config import check_same_config, config_to_toml, load_config
 from ..errors import OutputError, ResumeError, RunFolderError, SimulationError
-from ..io.checkpoint import (CHECKPOINT, FAILED_STATE, checkpoint_config, read_checkpoint,
-                             write_failed_state)
+from ..io.checkpoint import (CHECKPOINT, FAILED_STATE, PREVIOUS_CHECKPOINT, checkpoint_config,
+                             read_checkpoint, write_failed_state)
 from ..io.files import atomic_write_text
 from ..io.runfolder import (LOCK_FILE, check_writable, lock_run_folder, prepare_run_folder,
                             setup_run_log, unlock_run_folder, write_summary)
@@ -57,22 +57,28 @@ def run(cfg, out=None, overwrite: bool = False, quiet: bool = False):
     lock = lock_run_folder(folder)
     with _setting_up(folder, lock):
         logger = setup_run_log(folder / "log.txt")
-        sim = Simulation.from_config(cfg)
-        d = sim.derived
-        atomic_write_text(folder / "config.toml", config_to_toml(cfg, derived_table(sim)))
-        n = cfg.numerics
-        logger.info("sloshsph %s: case %s, %d fluid particles, dx = %.4g m, h = %.4g m, "
-                    "c0 = %.4g m/s, duration %.4g s", __version__, cfg.name, sim.state.n, d.dx,
-                    d.h, d.c0, d.duration)
-        logger.info("numerics: scheme %s, kernel %s (h/dx = %.3g), integrator %s at Courant "
-                    "%.3g (acoustic step %.4g s), filter %s, shifting %s", n.scheme, n.kernel,
-                    n.smoothing_ratio, n.integrator, n.courant, d.dt_acoustic, n.filter,
-                    n.shifting)
-        outputs = make_outputs(folder, sim, None)
+        sim, outputs = _start(folder, cfg, logger)
         summary = dict(status="running", version=__version__, case=cfg.name,
                        n_fluid=int(sim.state.n))
         write_summary(folder / "summary.json", summary)
     return _drive(folder, sim, outputs, logger, summary, quiet, 0.0, lock)
+
+
+def _start(folder: Path, cfg, logger):
+    """A simulation of ``cfg`` at t = 0 with fresh outputs in ``folder``: its config.toml
+    written and the run log's first lines (what runs, with which numerics)."""
+    sim = Simulation.from_config(cfg)
+    d = sim.derived
+    atomic_write_text(folder / "config.toml", config_to_toml(cfg, derived_table(sim)))
+    n = cfg.numerics
+    logger.info("sloshsph %s: case %s, %d fluid particles, dx = %.4g m, h = %.4g m, "
+                "c0 = %.4g m/s, duration %.4g s", __version__, cfg.name, sim.state.n, d.dx,
+                d.h, d.c0, d.duration)
+    logger.info("numerics: scheme %s, kernel %s (h/dx = %.3g), integrator %s at Courant "
+                "%.3g (acoustic step %.4g s), filter %s, shifting %s", n.scheme, n.kernel,
+                n.smoothing_ratio, n.integrator, n.courant, d.dt_acoustic, n.filter,
+                n.shifting)
+    return sim, make_outputs(folder, sim, None)
 
 
 @contextmanager
@@ -90,10 +96,11 @@ def _setting_up(folder: Path, lock):
 
 
 def resume(path, overrides=None, quiet: bool = False):
-    """Continue the run in ``path`` from its newest checkpoint to its end.
+    """Continue the run in ``path`` from its newest checkpoint to its end; a run killed
+    before its first checkpoint starts again from t = 0 with its saved configuration.
 
     ResumeError (a ConfigError, exit status 2) if ``path`` is not a run folder, is
-    completed, is in use, or has no readable checkpoint; ConfigError naming the key if its
+    completed, is in use, or has only unreadable checkpoints; ConfigError naming the key if its
     configuration (with ``overrides``) differs from the checkpoint's in anything but
     run.threads, [checkpoint] and [watchdog].
     """
@@ -112,6 +119,8 @@ def resume(path, overrides=None, quiet: bool = False):
     except RunFolderError as e:
         raise ResumeError(str(e)) from None
     lock = lock_run_folder(folder)
+    if not any((folder / name).is_file() for name in (CHECKPOINT, PREVIOUS_CHECKPOINT)):
+        return _restart(folder, overrides, previous, quiet, lock)
     with _setting_up(folder, lock):
         cfg = load_config(folder, overrides)
         ckpt = read_checkpoint(folder)
@@ -150,6 +159,28 @@ def resume(path, overrides=None, quiet: bool = False):
         write_summary(folder / "summary.json", summary)
     return _drive(folder, sim, outputs, logger, summary, quiet, float(ckpt["wall_time_s"]), lock)
 
+
+
+def _restart(folder: Path, overrides, previous: dict, quiet: bool, lock):
+    """Resume of a run killed before its first checkpoint: it starts again from t = 0
+    with the configuration saved in its config.toml (``overrides`` may change only what a
+    resume may), its outputs written anew; summary.json records the restart."""
+    with _setting_up(folder, lock):
+        saved = load_config(folder)
+        cfg = load_config(folder, overrides)
+        check_same_config(saved, cfg, "config.toml")
+        logger = setup_run_log(folder / "log.txt")
+        logger.info("restarting %s (was %s) from t = 0: it stopped before its first "
+                    "checkpoint", folder, previous.get("status", "unknown"))
+        (folder / FAILED_STATE).unlink(missing_ok=True)
+        sim, outputs = _start(folder, cfg, logger)
+        resumed = list(previous.get("resumed", []))
+        resumed.append(dict(from_t=0.0, from_steps=0, previous_status=previous.get("status"),
+                            checkpoint=None))
+        summary = dict(status="running", version=__version__, case=cfg.name,
+                       n_fluid=int(sim.state.n), resumed=resumed)
+        write_summary(folder / "summary.json", summary)
+    return _drive(folder, sim, outputs, logger, summary, quiet, 0.0, lock)
 
 def _drive(folder: Path, sim, outputs, logger, summary: dict, quiet: bool,
            wall_before: float, lock):
