@@ -1,7 +1,7 @@
 """Short coarse runs of rotating and measured tank motions (docs/method.md §8, M12a-M12d),
 all marked slow: a table of the sway reproduces the sway, a tilted tank keeps its surface
-level in the laboratory, a slow roll follows the quasi-static answer, and a resumed roll
-or table run continues exactly.
+level in the laboratory with hydrostatic wall pressure and loads, a slow roll follows the
+quasi-static answer, and a resumed roll or table run continues exactly.
 
 Tank L = 0.5 m, H = 0.1 m (omega1 = 5.84 rad/s, T1 = 1.08 s) at 4 particles per depth,
 one thread. Measured times on the 2-core machine: about 4, 4, 6 and 6 s.
@@ -72,22 +72,73 @@ def test_a_table_of_the_sway_gives_the_sway(tmp_path, one_thread):
     assert "theta" not in a and np.all(b.theta.values == 0.0)
 
 
-def test_a_tilted_tank_keeps_its_surface_level_in_the_lab(tmp_path, one_thread):
+def test_a_tilted_tank_is_hydrostatic_in_the_lab(tmp_path, one_thread):
     """A tank held at 3 degrees (a table of constant theta_deg), started level in the lab
     (docs/method.md §10): over 2 s (nearly 2 T1) the surface keeps the slope -tan(theta) in
-    tank axes. Tolerance 5 % of tan(theta); measured at most 2.1 % (6 per depth, probes every
+    tank axes, the side walls carry the hydrostatic pressure along the laboratory vertical,
+    and the liquid loads the tank with its weight in tank axes.
+
+    Surface: tolerance 5 % of tan(theta); measured at most 2.1 % (6 per depth, probes every
     0.01 s: 1.2 %), a small first-mode wave from the surface row's own imbalance. Untilted
     gravity would leave the slope 0 (100 %), the wrong sign of theta 200 %."""
     theta = math.radians(3.0)
     file = _table(tmp_path / "tilt.csv", [0.0, 10.0], theta_deg=[3.0, 3.0])
     x = np.array([0.1, 0.2, 0.3, 0.4])
+    L, H, rho, g = 0.5, 0.1, 1000.0, 9.81
+    # The level surface in tank axes, through (L/2, H) (volume kept): s(x) = H - (x - L/2)
+    # tan(theta); at the walls s(0) = 113.1 mm, s(L) = 86.9 mm. Sensors at a quarter and
+    # half of the local depth on each side wall
+    top = {0.0: H + 0.5 * L * math.tan(theta), L: H - 0.5 * L * math.tan(theta)}
+    sensors = [(xw, f * top[xw]) for xw in (0.0, L) for f in (0.25, 0.5)]
     cfg = load_config("C47", {**BASE, "run.duration": 2.0, "probes.x": list(x),
                               "motion.kind": "table", "motion.file": file,
-                              "motion.pivot": [0.25, 0.0], "probes.interval": 0.02})
+                              "motion.pivot": [0.25, 0.0], "probes.interval": 0.02,
+                              "pressure.points": [list(s) for s in sensors],
+                              "pressure.interval": 0.02})
+    assert cfg.fluid.density == rho
     run = sloshsph.run(cfg, out=tmp_path / "tilt", quiet=True)
     slope = np.polyfit(x, run.probes.eta.values, 1)[0]  # one per sample
     assert np.abs(slope + math.tan(theta)).max() < 0.05 * math.tan(theta)
     np.testing.assert_allclose(run.probes.theta.values, theta, rtol=1e-15)
+
+    # Wall pressure. In tank axes the body force is b = R^T g = -g (sin(theta), cos(theta))
+    # (M12a, d = 0); at rest grad p = rho b, and p = 0 on the level surface s(x), so
+    #     p(x, y) = rho g [(H - y) cos(theta) + (L/2 - x) sin(theta)] = rho g cos(theta) (s(x) - y),
+    # rho g times the depth below the level surface along the laboratory vertical. The
+    # weakly compressible column exceeds it by g d / (2 c0^2) = 0.1 % (c0 = 19.8 m/s, d <
+    # 85 mm; measured at t = 0: +0.04 to +0.10 %). Tolerance 3 % of it at every sample:
+    # the same run untilted reads -0.8 % on average and -1.9 % at worst (half depth at
+    # t = 0.1 s, the 4-per-depth lattice settling; the still-water test at 8 per depth
+    # reads -0.36 %), and the first-mode wave of the slope's 2.1 % moves the wall level by
+    # 0.3 mm, 0.3-0.5 % of the depths. Measured at most 2.3 % (right wall, half depth;
+    # 6 per depth: 1.5 %). A tank frame that ignores the tilt (surface level in tank axes)
+    # is 15-30 % off at these sensors; the factor cos(theta) itself (0.14 %) is below
+    # what this resolution resolves.
+    hydrostatic = np.array([rho * g * math.cos(theta) * (top[xw] - y) for xw, y in sensors])
+    p = run.pressure.p.values  # (point, time)
+    assert np.abs(p / hydrostatic[:, None] - 1.0).max() < 0.03
+
+    # Loads. The liquid at rest in the tank frame presses on the tank with the body force
+    # of its mass, F = M b: fx = -M g sin(theta) (toward the lowered left wall), fy =
+    # -M g cos(theta) (the bottom), M = rho L H (the compression adds 0.13 %), and with it
+    # the moment about the pivot r_G x M b, r_G the trapezoid's centre of mass:
+    # x_G - L/2 = -L^2 tan(theta) / (12 H), y_G = H/2 + L^2 tan(theta)^2 / (24 H), so
+    # M_O = M g [-(x_G - L/2) cos(theta) + y_G sin(theta)] = 6.64 N m/m (0 untilted).
+    # fx is the difference of the side walls' forces (0.1 M g each), so their 1-2 %
+    # errors are up to 4 % of fx (0.05 M g); the bottom's error is the pressure's own
+    # (untilted: -0.6 %). Tolerances 10 % of M g sin(theta) for fx and of the moment, 1.5 %
+    # of M g cos(theta) for fy; measured at most 4.7 %, 4.6 % and 0.70 % (6 per depth: 0.87,
+    # 1.0 and 0.25 %). The wrong sign of theta is 200 % off in fx and the moment.
+    weight = rho * L * H * g
+    tan = math.tan(theta)
+    x_g, y_g = -L * L * tan / (12.0 * H), 0.5 * H + L * L * tan * tan / (24.0 * H)
+    loads = run.loads
+    assert loads.attrs["moment_x"] == 0.25 and loads.attrs["moment_y"] == 0.0
+    fx, fy = -weight * math.sin(theta), -weight * math.cos(theta)
+    moment = weight * (-x_g * math.cos(theta) + y_g * math.sin(theta))
+    assert np.abs(loads.fx.values / fx - 1.0).max() < 0.10
+    assert np.abs(loads.fy.values / fy - 1.0).max() < 0.015
+    assert np.abs(loads.moment.values / moment - 1.0).max() < 0.10
 
 
 def test_a_slow_roll_is_quasi_static(tmp_path, one_thread):
