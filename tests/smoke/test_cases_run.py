@@ -50,6 +50,13 @@ def test_builtin_case_runs(case, tmp_path):
     assert np.abs(eta[:, 0] - start).max() < 0.25 * d.dx
     assert np.abs(eta - eta[:, :1]).max() < 0.25 * d.dx
     assert (eta >= -d.fill_depth).all() and (eta <= cfg.tank.height - d.fill_depth).all()
+    if cfg.pressure is not None and cfg.pressure.points:  # spheric10's sensor 1
+        sensors = run.pressure
+        assert sensors.sizes["point"] == len(cfg.pressure.points)
+        t = sensors.time.values  # every interval from t = 0 (landed on exactly)
+        np.testing.assert_allclose(t, np.arange(t.size) * cfg.pressure.interval, atol=1e-12)
+        assert t.size == int(cfg.run.duration / cfg.pressure.interval) + 1
+        assert np.isfinite(sensors.p.values).all() and np.isfinite(run.loads.fy.values).all()
 
 
 def test_run_folder_contents(tmp_path):
