@@ -101,13 +101,6 @@ def sensor_radius(sim) -> float:
     return sim.cfg.pressure.radius or sim.derived.support
 
 
-def moment_point(cfg) -> tuple[float, float]:
-    """Reference point of the wall moment (M18): motion.pivot, else the centre of the tank's
-    bottom (the default pivot of a roll)."""
-    px, py = cfg.pivot()
-    return float(px), float(py)
-
-
 class PressureOutput(_SingleFileOutput):
     """Wall-pressure sensors (M17) at pressure.points: gauge pressure, 0 where dry."""
 
@@ -134,7 +127,8 @@ class LoadsOutput(_SingleFileOutput):
     def __init__(self, folder: Path, sim, attrs: dict, resume: int | None = None):
         cfg = sim.cfg
         self.radius = sensor_radius(sim)
-        self.point = moment_point(cfg)
+        # the moment's reference point (M18): motion.pivot, else the bottom's centre
+        self.point = tuple(float(c) for c in cfg.pivot())
         self.schedule = Schedule(cfg.pressure.interval, k=resume or 0)
         attrs = dict(attrs, sensor_radius=self.radius, node_spacing=sim.derived.dx,
                      moment_x=self.point[0], moment_y=self.point[1], axes="tank")
