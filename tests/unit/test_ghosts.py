@@ -24,6 +24,7 @@ from sloshsph.physics.ghosts import (
     TOP,
     build_ghosts,
     count_ghosts,
+    hold_at_walls,
     reflect_into_tank,
     stop_at_walls,
 )
@@ -201,6 +202,39 @@ def test_stop_at_walls_removes_only_the_velocity_into_a_near_wall():
     for i in (5, 6, 7):                  # moving away / beyond contact / in the bulk
         assert (u[i], v[i]) == (u0[i], v0[i])
     assert np.array_equal(x, x0) and np.array_equal(y, y0)  # positions untouched
+
+
+def test_hold_at_walls_makes_the_stage_rates_unilateral():
+    # M11b at every stage: a particle within `contact` of a wall and not moving away loses
+    # the velocity rate and the acceleration into it; one moving away keeps its
+    # acceleration (it may still be pulled back), the state arrays are not changed
+    c = 0.01
+    x = np.array([0.005, L - 0.004, 0.5, 0.003, 0.005, 0.02, 0.5])
+    y = np.array([0.2, 0.3, HT - 0.002, 0.004, 0.2, 0.2, 0.25])
+    u = np.array([-0.5, 0.0, 0.1, -1.0, 0.4, -0.6, 0.4])
+    v = np.array([0.2, -0.1, 0.0, -2.0, -0.3, 0.05, -0.3])
+    du = np.array([-3.0, 2.0, 0.5, -1.0, -4.0, -5.0, 1.0])
+    dv = np.array([1.0, 1.0, 9.0, -2.0, 0.3, 0.1, -1.0])
+    u0, v0, du0, dv0 = u.copy(), v.copy(), du.copy(), dv.copy()
+    rx, ry = hold_at_walls(x, y, u, v, du, dv, L, HT, c)
+    assert np.array_equal(u, u0) and np.array_equal(v, v0)
+    assert (rx[0], du[0]) == (0.0, 0.0)             # left wall, moving in, pushed in
+    assert (ry[0], dv[0]) == (v0[0], dv0[0])        # ... its tangential rates kept
+    assert (rx[1], du[1]) == (0.0, 0.0)             # right wall, at rest, pushed in
+    assert (ry[2], dv[2]) == (0.0, 0.0)             # at rest under the lid, pulled up
+    assert (rx[2], du[2]) == (u0[2], du0[2])
+    assert (rx[3], ry[3], du[3], dv[3]) == (0.0, 0.0, 0.0, 0.0)  # in the corner
+    assert (rx[4], du[4]) == (u0[4], du0[4])        # moving away: pulled back, kept
+    for i in (5, 6):                                # beyond contact / in the bulk
+        assert (rx[i], ry[i], du[i], dv[i]) == (u0[i], v0[i], du0[i], dv0[i])
+
+
+def test_hold_at_walls_returns_the_state_arrays_when_nothing_touches():
+    # the common case costs no copy: every particle farther than `contact` from the walls
+    x, y = np.array([0.3, 0.6]), np.array([0.1, 0.2])
+    u, v = np.array([0.1, -0.2]), np.array([0.3, 0.0])
+    rx, ry = hold_at_walls(x, y, u, v, np.zeros(2), np.zeros(2), L, HT, 0.01)
+    assert rx is u and ry is v
 
 
 # ------------------------------------------------- hydrostatic balance through CSPH.rates

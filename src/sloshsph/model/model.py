@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..integrators import dynamic_time_step, get_integrator
 from ..physics.eos import pressure_from_density
-from ..physics.ghosts import reflect_into_tank, stop_at_walls
+from ..physics.ghosts import hold_at_walls, reflect_into_tank, stop_at_walls
 from ..physics.shifting import clamp_shift, shift_scale
 from ..physics.wall_loads import wall_loads, wall_nodes
 from ..schemes import get_scheme
@@ -89,12 +89,17 @@ class Model:
         self.previous = (self.t, self.steps, self.state.arrays())
         self._fresh_neighbourhood = False
         self._wall_nodes = None
+        self._contact = cfg.numerics.wall_contact * d.dx  # d_c of M11b (m)
 
     # -- one step ------------------------------------------------------------------------
     def rates(self, t, st):
         """(dx/dt, dy/dt, du/dt, dv/dt, d lnJ/dt) of the state tuple ``st`` at time t."""
         x, y, u, v, lj = st
         du, dv, dl = self.scheme.rates(x, y, u, v, lj, self.motion.frame(t))
+        if self._contact > 0.0:
+            # M11b at every stage: no rate into a wall for a particle touching it
+            t_ = self.cfg.tank
+            u, v = hold_at_walls(x, y, u, v, du, dv, t_.length, t_.height, self._contact)
         return u, v, du, dv, dl
 
     def step(self, t_limit: float) -> None:

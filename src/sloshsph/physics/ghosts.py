@@ -190,6 +190,54 @@ def stop_at_walls(x, y, u, v, length, height, contact):
     return stopped
 
 
+@nb.njit(cache=True)
+def hold_at_walls(x, y, u, v, du, dv, length, height, contact):
+    """M11b at every stage of a step: the rates of a particle closer than ``contact`` to a
+    wall, made unilateral. Returns (dx/dt, dy/dt) with the velocity component into the
+    wall removed, and removes in place from (du, dv) the acceleration component into the
+    wall of a particle not moving away from it. ``u``, ``v`` are not changed (they may be
+    the state's own arrays); the returned ones are copies only where something is held.
+
+    Why: M11b at the end of a step stops a particle's velocity, but within the step the
+    stages still see the full acceleration; a particle resting in contact and in tension
+    (p < 0: its images attract it) is carried across the wall by (1/2) a dt^2 before the
+    end-of-step stop can act (the lid corners of Ccc and spheric10, README "Long forced
+    runs")."""
+    held_u = False
+    held_v = False
+    for i in range(x.size):
+        if _touching(x[i], u[i], length, contact):
+            held_u = True
+        if _touching(y[i], v[i], height, contact):
+            held_v = True
+    rx = u.copy() if held_u else u
+    ry = v.copy() if held_v else v
+    for i in range(x.size):
+        if held_u and _touching(x[i], u[i], length, contact):
+            if _into(x[i], rx[i], length):
+                rx[i] = 0.0
+            if _into(x[i], du[i], length):
+                du[i] = 0.0
+        if held_v and _touching(y[i], v[i], height, contact):
+            if _into(y[i], ry[i], height):
+                ry[i] = 0.0
+            if _into(y[i], dv[i], height):
+                dv[i] = 0.0
+    return rx, ry
+
+
+@nb.njit(cache=True, inline="always")
+def _touching(pos, vel, upper, contact):
+    """Within ``contact`` of the wall at 0 or ``upper`` and not moving away from it."""
+    return (pos < contact and vel <= 0.0) or (upper - pos < contact and vel >= 0.0)
+
+
+@nb.njit(cache=True, inline="always")
+def _into(pos, rate, upper):
+    """``rate`` points into the nearer of the walls at 0 and ``upper``."""
+    return rate < 0.0 if pos < 0.5 * upper else rate > 0.0
+
+
 @nb.njit(cache=True, inline="always")
 def _no_entry(pos, vel, upper, contact):
     """One axis of M11b: the velocity along it, zeroed if it points into a wall (at 0 or
