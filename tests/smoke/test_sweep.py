@@ -286,6 +286,48 @@ def test_killed_member_resumes_from_its_checkpoint_and_only_runs_one(tmp_path, d
     assert "--only" in err and "frequency_ratio-4.0" in err and "Traceback" not in err
 
 
+def test_a_worker_killed_while_its_member_runs_leaves_the_sweep_complete(tmp_path, dask_client):
+    """A dask worker SIGKILLed while its member runs (after the member's first checkpoint):
+    the scheduler gives the task to a worker again, the member resumes from its checkpoint,
+    the other member is untouched, and the table is complete."""
+    import os
+    import signal
+    import threading
+
+    settings = {**TINY, "run.threads": 1, "run.periods": 1, "checkpoint.interval": 0.3,
+                "checkpoint.wall_interval": 0}
+    lines = "\n".join(f'"{k}" = {v}' for k, v in settings.items())
+    out = tmp_path / "sweeps" / "w"
+    sweep_file = _write(tmp_path / "w.toml", f'base = "C47"\nout = "{out.as_posix()}"\n'
+                        f'[set]\n{lines}\n[vary]\n"motion.frequency_ratio" = [2.0, 2.2]\n')
+    victim, other = out / "frequency_ratio-2.0", out / "frequency_ratio-2.2"
+    box = {}
+    worker = threading.Thread(target=lambda: box.update(
+        result=run_sweep(load_sweep(sweep_file), client=dask_client, quiet=True)))
+    worker.start()
+    # wait for the victim's first checkpoint, then kill the worker process running it
+    deadline = time.monotonic() + 240
+    while not (victim / "checkpoint.npz").is_file():
+        assert time.monotonic() < deadline and worker.is_alive(), "no checkpoint appeared"
+        time.sleep(0.05)
+    running = {addr: keys for addr, keys in dask_client.processing().items()
+               if any("frequency_ratio-2.0" in str(k) for k in keys)}
+    assert len(running) == 1
+    pid = dask_client.run(os.getpid, workers=list(running))[next(iter(running))]
+    os.kill(pid, signal.SIGKILL)
+    worker.join(timeout=300)
+    assert not worker.is_alive()
+
+    result = box["result"]
+    assert result.failed == []
+    assert [r["status"] for r in read_summary_csv(out / "summary.csv")] == ["completed"] * 2
+    victim_summary = json.loads((victim / "summary.json").read_text())
+    assert victim_summary["status"] == "completed"
+    assert victim_summary["resumed"][0]["from_t"] >= 0.3 - 1e-9  # from its checkpoint
+    assert "resumed" not in json.loads((other / "summary.json").read_text())  # untouched
+    assert result.resumed == ["frequency_ratio-2.0"]
+
+
 # ------------------------------------------------------ metrics and regimes (synthetic)
 
 PERIOD = 2.0

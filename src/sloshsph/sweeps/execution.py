@@ -131,11 +131,18 @@ def _submit_and_wait(client, pending, out, threads, outcome, progress, resumable
 
 def _run_member(cfg: Config, folder: str, resume: bool = False) -> dict[str, Any]:
     """The task: run one member into its folder, or with ``resume`` continue it from its
-    checkpoint (afresh if that cannot be read); an exception becomes a 'failed' record."""
+    checkpoint (afresh if that cannot be read); an exception becomes a 'failed' record.
+
+    Whether to resume is looked at again when the task starts: a task the scheduler gives
+    to another worker after losing the first one (killed, out of memory) finds the folder
+    its first try left, ``running`` with a checkpoint, and continues from there."""
     from ..errors import ResumeError, RunInUseError
     from ..api import resume as resume_run, run
 
     try:
+        path = Path(folder)
+        if not resume:
+            resume = _can_resume(path, cfg, _previous_state(path, cfg))
         if resume:
             try:
                 resume_run(folder, overrides={"run.threads": cfg.run.threads}, quiet=True)
