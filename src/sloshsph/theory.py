@@ -268,3 +268,64 @@ def monaghan_viscosity(alpha, h, c0, dim=2):
     """
     return np.asarray(alpha, dtype=float) * np.asarray(h, dtype=float) \
         * np.asarray(c0, dtype=float) / (2.0 * (dim + 2))
+
+
+# -- depth-averaged references (docs/method.md §D, §DV) ------------------------------------
+
+
+def shallow_water_frequency(n, length, depth, gravity=GRAVITY):
+    """omega_n = k_n sqrt(g H): the non-dispersive shallow-water limit of
+    ``natural_frequency`` (docs/method.md D9), what the "swe" scheme should give."""
+    return wavenumber(n, length) * np.sqrt(gravity * np.asarray(depth, dtype=float))
+
+
+def serre_frequency(n, length, depth, gravity=GRAVITY):
+    """omega_n = k_n sqrt(g H) / sqrt(1 + (k_n H)^2/3): the linear dispersion relation of
+    the Serre-Green-Naghdi equations (docs/method.md D9), a Pade (1,1) approximant of
+    tanh(kH)/(kH), what the "sgn" scheme should give."""
+    k = wavenumber(n, length)
+    kh = k * np.asarray(depth, dtype=float)
+    return k * np.sqrt(gravity * np.asarray(depth, dtype=float)) / np.sqrt(1.0 + kh * kh / 3.0)
+
+
+def stoker_dam_break(x, t, h_left, h_right, x0=0.0, gravity=GRAVITY):
+    """Depth h(x, t) and velocity u(x, t) of the wet-bed dam break of the shallow-water
+    equations (Stoker 1957, ch. 10.8; docs/method.md §DV): still water h_left for x < x0,
+    h_right > 0 beyond, released at t = 0. A rarefaction fan back into the left reservoir,
+    a uniform state (h2, u2), and a bore of speed s into the right water; (h2, u2) from
+    the Riemann invariant u2 = 2 (sqrt(g h_left) - sqrt(g h2)) through the fan and the
+    jump condition u2 = (h2 - h_right) sqrt(g (h2 + h_right) / (2 h2 h_right)).
+    Returns (h, u, s) with h, u shaped like x (t > 0 a scalar)."""
+    if not 0.0 < h_right < h_left:
+        raise ValueError("need 0 < h_right < h_left for a wet-bed dam break")
+    if t <= 0.0:
+        raise ValueError("t must be positive")
+    g = gravity
+    c0 = math.sqrt(g * h_left)
+
+    def mismatch(h2):
+        jump = (h2 - h_right) * math.sqrt(g * (h2 + h_right) / (2.0 * h2 * h_right))
+        return 2.0 * (c0 - math.sqrt(g * h2)) - jump
+
+    h2 = brentq(mismatch, h_right, h_left, xtol=1e-15, rtol=1e-15)
+    c2 = math.sqrt(g * h2)
+    u2 = 2.0 * (c0 - c2)
+    s = h2 * u2 / (h2 - h_right)  # mass across the bore
+    xi = (np.asarray(x, dtype=float) - x0) / t
+    fan_h = (2.0 * c0 - xi) ** 2 / (9.0 * g)
+    fan_u = 2.0 / 3.0 * (c0 + xi)
+    h = np.where(xi < -c0, h_left, np.where(xi < u2 - c2, fan_h, np.where(xi < s, h2, h_right)))
+    u = np.where(xi < -c0, 0.0, np.where(xi < u2 - c2, fan_u, np.where(xi < s, u2, 0.0)))
+    return h, u, s
+
+
+def sgn_solitary_wave(x, t, depth, amplitude, x0=0.0, gravity=GRAVITY):
+    """The exact solitary wave of the Serre-Green-Naghdi equations (Serre 1953;
+    docs/method.md §DV): h = H + a sech^2(kappa (x - x0 - c t)),
+    kappa = sqrt(3 a / (4 H^2 (H + a))), c = sqrt(g (H + a)), u = c (1 - H/h).
+    Returns (h, u, c)."""
+    H, a = float(depth), float(amplitude)
+    kappa = math.sqrt(3.0 * a / (4.0 * H * H * (H + a)))
+    c = math.sqrt(gravity * (H + a))
+    h = H + a / np.cosh(kappa * (np.asarray(x, dtype=float) - x0 - c * t)) ** 2
+    return h, c * (1.0 - H / h), c

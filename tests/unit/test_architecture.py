@@ -104,8 +104,9 @@ ALLOWED = {
     "schemes": {"physics", "constants", "registry"},
     "integrators": {"registry"},
     "model": {"physics", "schemes", "integrators", "errors", "constants"},
+    "depth": {"physics", "schemes", "model", "errors", "constants"},
     "io": {"config", "errors", "constants", "version"},
-    "driver": {"model", "io", "config", "errors", "constants", "version"},
+    "driver": {"model", "depth", "schemes", "io", "config", "errors", "constants", "version"},
     "analysis": {"io", "constants", "theory", "errors"},
 }
 
@@ -126,5 +127,5 @@ def test_the_package_root_only_imports_the_public_api():
     # sloshsph/__init__ may import anything (it is the top), but the physics, model and
     # driver must never import the command line, plotting or sweeps
     for m, targets in GRAPH.items():
-        if _room(m) in ("physics", "schemes", "integrators", "model", "driver", "io"):
+        if _room(m) in ("physics", "schemes", "integrators", "model", "depth", "driver", "io"):
             assert not {t for t in targets if _room(t) in ("cli", "report", "sweeps", "api")}, m

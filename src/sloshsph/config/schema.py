@@ -201,7 +201,8 @@ class NumericsConfig(_Section):
 
     _section: ClassVar[str] = "numerics"
 
-    scheme: str = Field("csph", description='right-hand-side scheme by registered name: "csph", the paper\'s corrected SPH (docs/method.md §3-§7)')
+    scheme: str = Field("csph", description='right-hand-side scheme by registered name: "csph", the paper\'s corrected SPH (docs/method.md §3-§7); "swe" (nonlinear shallow water) or "sgn" (Serre-Green-Naghdi with a breaking switch), the depth-averaged 1D models (docs/method.md §D)')
+    cells: int = Field(400, ge=16, le=100000, description='1, finite-volume cells over the tank length of the depth-averaged schemes "swe" and "sgn", width L/cells (docs/method.md §D; ignored by "csph")')
     integrator: str = Field("rk4", description='time integrator by registered name: "rk4", classical Runge-Kutta (4 evaluations per step, courant up to 2.8), or "symplectic", a position-Verlet predictor-corrector (2 evaluations, courant up to 0.5; docs/method.md §9)')
     kernel: Literal["gaussian", "wendland"] = Field(
         "gaussian", description='"gaussian" (support 3h) or "wendland" (support 2h)'
@@ -441,8 +442,20 @@ class Config(_Section):
                               f"depth {depth} m", key="numerics.dx")
         self._check_motion(depth)
         if self.pressure is not None:
+            self._refuse_depth_averaged_pressure()
             self._check_sensors()
         return self
+
+    def _refuse_depth_averaged_pressure(self) -> None:
+        """[pressure] needs the particles' wall pressure (M17); a depth-averaged scheme has
+        only a hydrostatic column (docs/method.md §D)."""
+        from ..schemes import PARTICLES, family
+
+        if family(self.numerics.scheme) != PARTICLES:
+            raise ConfigError(f"[pressure] (wall sensors and loads) needs a particle scheme; "
+                              f"numerics.scheme = {self.numerics.scheme!r} is depth-averaged "
+                              "and has no wall pressure: remove the [pressure] table",
+                              key="pressure")
 
     def _check_motion(self, depth: float) -> None:
         """A table covers the run; a tank tilted at t = 0 still holds its level surface."""

@@ -4,9 +4,10 @@
 ``Simulation`` is the loop itself, for in-memory use.
 """
 
+from .factory import make_model
 from .launch import resume, run
 from .schedule import Schedule
 from .simulation import Simulation
 from .watchdog import Diagnostics, Watchdog
 
-__all__ = ["Diagnostics", "Schedule", "Simulation", "Watchdog", "resume", "run"]
+__all__ = ["Diagnostics", "Schedule", "Simulation", "Watchdog", "make_model", "resume", "run"]

@@ -41,10 +41,16 @@ from .simulation import Simulation
 
 
 def derived_table(sim) -> dict:
+    """config.toml's [derived]: the configuration's derived values and the model's
+    counts (particles and their mass, or cells, their width and the mass)."""
     d = sim.derived.as_dict()
-    d["n_fluid"] = int(sim.state.n)
-    d["particle_mass_total"] = sim.model.total_mass0
+    d.update(sim.model.counts())
     return d
+
+
+def _size(sim) -> dict:
+    """summary.json's size of the discretisation: n_fluid (particles) or n_cells."""
+    return {k: v for k, v in sim.model.counts().items() if k.startswith("n_")}
 
 
 def run(cfg, out=None, overwrite: bool = False, quiet: bool = False):
@@ -59,7 +65,7 @@ def run(cfg, out=None, overwrite: bool = False, quiet: bool = False):
         logger = setup_run_log(folder / "log.txt")
         sim, outputs = _start(folder, cfg, logger)
         summary = dict(status="running", version=__version__, case=cfg.name,
-                       n_fluid=int(sim.state.n))
+                       **_size(sim))
         write_summary(folder / "summary.json", summary)
     return _drive(folder, sim, outputs, logger, summary, quiet, 0.0, lock)
 
@@ -70,14 +76,11 @@ def _start(folder: Path, cfg, logger):
     sim = Simulation.from_config(cfg)
     d = sim.derived
     atomic_write_text(folder / "config.toml", config_to_toml(cfg, derived_table(sim)))
-    n = cfg.numerics
-    logger.info("sloshsph %s: case %s, %d fluid particles, dx = %.4g m, h = %.4g m, "
-                "c0 = %.4g m/s, duration %.4g s", __version__, cfg.name, sim.state.n, d.dx,
-                d.h, d.c0, d.duration)
-    logger.info("numerics: scheme %s, kernel %s (h/dx = %.3g), integrator %s at Courant "
-                "%.3g (acoustic step %.4g s), filter %s, shifting %s", n.scheme, n.kernel,
-                n.smoothing_ratio, n.integrator, n.courant, d.dt_acoustic, n.filter,
-                n.shifting)
+    first, *rest = sim.model.describe()
+    logger.info("sloshsph %s: case %s, %s, duration %.4g s", __version__, cfg.name, first,
+                d.duration)
+    for line in rest:
+        logger.info("%s", line)
     return sim, make_outputs(folder, sim, None)
 
 
@@ -155,7 +158,7 @@ def resume(path, overrides=None, quiet: bool = False):
                             previous_status=previous.get("status"),
                             checkpoint=ckpt["path"].name))
         summary = dict(status="running", version=__version__, case=cfg.name,
-                       n_fluid=int(sim.state.n), resumed=resumed)
+                       **_size(sim), resumed=resumed)
         write_summary(folder / "summary.json", summary)
     return _drive(folder, sim, outputs, logger, summary, quiet, float(ckpt["wall_time_s"]), lock)
 
@@ -178,7 +181,7 @@ def _restart(folder: Path, overrides, previous: dict, quiet: bool, lock):
         resumed.append(dict(from_t=0.0, from_steps=0, previous_status=previous.get("status"),
                             checkpoint=None))
         summary = dict(status="running", version=__version__, case=cfg.name,
-                       n_fluid=int(sim.state.n), resumed=resumed)
+                       **_size(sim), resumed=resumed)
         write_summary(folder / "summary.json", summary)
     return _drive(folder, sim, outputs, logger, summary, quiet, 0.0, lock)
 

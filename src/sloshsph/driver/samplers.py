@@ -148,7 +148,7 @@ def make_outputs(folder: Path, sim, counters: dict | None) -> list:
     kinds = [ProbeOutput]
     if cfg.output.surface_interval > 0:
         kinds.append(SurfaceOutput)
-    if cfg.output.snapshot_interval > 0:
+    if cfg.output.snapshot_interval > 0 and sim.model.has_particles:
         kinds.append(SnapshotOutput)
     if cfg.pressure is not None and cfg.pressure.points:
         kinds.append(PressureOutput)

@@ -1,6 +1,7 @@
 """The simulation: the time loop around a model, its outputs and its callbacks.
 
-The model (``sloshsph.model.Model``) advances one step; the simulation decides up to
+The model (``sloshsph.model.Model``, or ``sloshsph.depth.DepthAveragedModel`` for a
+depth-averaged scheme) advances one step; the simulation decides up to
 which time (the next output time, so every file has a regular time axis), samples each
 output exactly at its own times and calls the callbacks after every step. The watchdog is
 a default callback, first in line: a run going unstable stops before anything samples it.
@@ -9,6 +10,7 @@ a default callback, first in line: a run going unstable stops before anything sa
 from __future__ import annotations
 
 from ..model import Model
+from .factory import make_model
 from .watchdog import Diagnostics, Watchdog
 
 
@@ -28,7 +30,9 @@ class Simulation:
 
     @classmethod
     def from_config(cls, cfg, **kwargs) -> "Simulation":
-        return cls(Model(cfg), **kwargs)
+        """The simulation of ``cfg`` with the model its scheme's family names
+        (``make_model``)."""
+        return cls(make_model(cfg), **kwargs)
 
     # the model's clock and state, read through the simulation by outputs and callbacks
     @property

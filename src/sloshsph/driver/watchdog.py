@@ -4,7 +4,9 @@ where, and keeps the running extremes reported in summary.json.
 
 Its limits are the ``[watchdog]`` keys (README, Configuration): non-finite values, a
 collapsing time step, particles beyond the wall safety net, too many wall crossings in
-one step, a density outside a band, a speed near c0.
+one step, a density outside a band, a speed near c0. A model without particles
+(``has_particles`` False: the depth-averaged ones, docs/method.md §D) gets the first two:
+its step against the still-water step, its cells named.
 """
 
 from __future__ import annotations
@@ -56,6 +58,14 @@ class Watchdog:
         report = model.last_step
         model.raise_non_finite()
         self._time_step(model, report)
+        if model.has_particles:  # a depth-averaged model has none of these
+            self._particles(model, report)
+        d = self.diagnostics
+        d.min_dt = min(d.min_dt, model.dt)
+        d.max_dt = max(d.max_dt, model.dt)
+
+    def _particles(self, model, report) -> None:
+        """The particle checks (crossings, density band, speed near c0) and extremes."""
         rho = model.state.density
         self._limits(model, report, rho)
         d = self.diagnostics
@@ -65,19 +75,16 @@ class Watchdog:
         d.rho_min = min(d.rho_min, float(rho.min()))
         d.rho_max = max(d.rho_max, float(rho.max()))
         d.max_u_over_c0 = max(d.max_u_over_c0, report.umax / model.derived.c0)
-        d.min_dt = min(d.min_dt, model.dt)
-        d.max_dt = max(d.max_dt, model.dt)
         d.set_a_fraction = float(model.scheme.set_a.mean())
         if model.scheme.last is not None:
             d.n_ghost = model.scheme.last.n_total - model.scheme.last.n_fluid
 
     @staticmethod
     def _fail(model, cause: str, i: int, text: str) -> None:
-        s = model.state
+        where, position = model.locate(i)
         raise SimulationError(
-            f"{text} at t = {model.t:.6g} s (step {model.steps}): particle {i} at "
-            f"x = {s.x[i]:.4g}, y = {s.y[i]:.4g} m", cause=cause, t=model.t, step=model.steps,
-            particle=i, position=(float(s.x[i]), float(s.y[i])))
+            f"{text} at t = {model.t:.6g} s (step {model.steps}): {where}", cause=cause,
+            t=model.t, step=model.steps, particle=i, position=position)
 
     def _time_step(self, model, report) -> None:
         """The step M14 chose fell below ``watchdog.dt_min_ratio`` of the acoustic one:

@@ -3,7 +3,8 @@
 ``checkpoint.npz`` (README, "Reliability") is a plain ``numpy.savez`` archive, readable
 with ``numpy.load(path)`` and no pickles:
 
-* ``x, y, u, v, logj, mass, dv0``: the particle arrays (float64, one entry per particle);
+* ``x, y, u, v, logj, mass, dv0``: the particle arrays (float64, one entry per particle),
+  or for a depth-averaged scheme ("swe", "sgn") ``h, q, breaking``, one entry per cell;
 * ``meta``: a JSON text with ``format`` ("sloshsph-checkpoint"), ``format_version``,
   ``sloshsph`` (version), ``created`` (UTC), ``t``, ``steps``, ``dt``, ``diagnostics``
   (the running extremes of summary.json), ``counters`` (records written per output:
@@ -57,6 +58,7 @@ FAILED_STATE = "failed_state.npz"
 FORMAT = "sloshsph-checkpoint"
 FORMAT_VERSION = 1
 ARRAYS = ("x", "y", "u", "v", "logj", "mass", "dv0")
+DEPTH_ARRAYS = ("h", "q", "breaking")  # a depth-averaged model's (docs/method.md §D)
 
 
 def config_digest(cfg: Config) -> str:
@@ -90,17 +92,11 @@ def write_failed_state(folder: str | os.PathLike, sim, error) -> Path:
     """``folder/failed_state.npz`` after a watchdog stop: the state just before the failing
     step (``x, y, u, v, logj, rho`` at ``t_before``; the last state the watchdog passed),
     the state when it fired (``failed_x``, ...), ``mass``, ``dv0`` and a JSON ``meta``
-    with the message, the cause and the particle."""
+    with the message, the cause and the particle; a depth-averaged model's ``h``, ``q``,
+    ``failed_h``, ``failed_q`` and ``x`` instead (its ``failed_state_arrays``)."""
     folder = Path(folder)
-    t_before, steps_before, before = sim.previous
-    s = sim.state
-    arrays: dict[str, np.ndarray] = {}
-    for prefix, state in (("", before), ("failed_", s.arrays())):
-        for name, values in zip(("x", "y", "u", "v", "logj"), state):
-            arrays[prefix + name] = np.asarray(values, dtype=np.float64)
-        with np.errstate(all="ignore"):
-            arrays[prefix + "rho"] = s.mass / (s.dv0 * np.exp(arrays[prefix + "logj"]))
-    arrays["mass"], arrays["dv0"] = s.mass, s.dv0
+    t_before, steps_before, _ = sim.previous
+    arrays = sim.model.failed_state_arrays()
     details = error.details() if hasattr(error, "details") else {}
     meta = dict(format="sloshsph-failed-state", sloshsph=__version__, message=str(error),
                 t_before=t_before, steps_before=steps_before, t_failed=sim.t,
@@ -122,10 +118,14 @@ def _load(path: Path) -> dict[str, Any]:
         if int(meta.get("format_version", 0)) > FORMAT_VERSION:
             raise ValueError(f"format version {meta['format_version']} is newer than this "
                              f"sloshsph ({__version__}) reads")
-        arrays = {k: np.array(z[k], dtype=np.float64) for k in ARRAYS}
-    n = arrays["x"].shape
+        names = [k for k in z.files if k != "meta"]
+        if not (set(ARRAYS) <= set(names) or set(DEPTH_ARRAYS) <= set(names)):
+            raise ValueError(f"neither the particle arrays {', '.join(ARRAYS)} nor the "
+                             f"depth-averaged ones {', '.join(DEPTH_ARRAYS)}")
+        arrays = {k: np.array(z[k], dtype=np.float64) for k in names}
+    n = next(iter(arrays.values())).shape
     if len(n) != 1 or any(a.shape != n for a in arrays.values()):
-        raise ValueError("particle arrays of different lengths")
+        raise ValueError("state arrays of different lengths")
     meta["arrays"] = arrays
     meta["path"] = path
     return meta

@@ -70,6 +70,8 @@ class Model:
     ``wall_loads`` and ``pressure`` measure the current state; ``snapshot``/``restore`` carry it across a checkpoint.
     """
 
+    has_particles = True  # the watchdog's particle checks and particles.nc apply
+
     def __init__(self, cfg):
         self.cfg = cfg
         self.derived = d = cfg.derived()
@@ -78,6 +80,7 @@ class Model:
         self.motion = tank_motion(cfg, d)
         self.state = initial_state(cfg, d, self.motion)
         self.scheme = get_scheme(cfg.numerics.scheme)(cfg, d, self.state)
+
         self.integrator = get_integrator(cfg.numerics.integrator)
         self.t = 0.0
         self.steps = 0
@@ -163,6 +166,41 @@ class Model:
                 f"{int(bad.sum())} particles, first {i} near x = {s.x[i]:.4g}, y = {s.y[i]:.4g}",
                 cause="non_finite", t=self.t, step=self.steps, particle=i,
                 position=(float(s.x[i]), float(s.y[i])))
+
+    def locate(self, i: int) -> tuple[str, tuple[float, float]]:
+        """Where particle i is, for a watchdog message: text and (x, y)."""
+        s = self.state
+        return (f"particle {i} at x = {s.x[i]:.4g}, y = {s.y[i]:.4g} m",
+                (float(s.x[i]), float(s.y[i])))
+
+    # -- the run folder ------------------------------------------------------------------
+    def counts(self) -> dict:
+        """What config.toml's [derived] and summary.json add about the discretisation."""
+        return dict(n_fluid=int(self.state.n), particle_mass_total=self.total_mass0)
+
+    def describe(self) -> list[str]:
+        """The run log's lines about the model and its numerics."""
+        d, n = self.derived, self.cfg.numerics
+        return [f"{self.state.n} fluid particles, dx = {d.dx:.4g} m, h = {d.h:.4g} m, "
+                f"c0 = {d.c0:.4g} m/s",
+                f"numerics: scheme {n.scheme}, kernel {n.kernel} (h/dx = {n.smoothing_ratio:.3g}), "
+                f"integrator {n.integrator} at Courant {n.courant:.3g} (acoustic step "
+                f"{d.dt_acoustic:.4g} s), filter {n.filter}, shifting {n.shifting}"]
+
+    def failed_state_arrays(self) -> dict:
+        """failed_state.npz's arrays: the state just before the failing step (x, y, u, v,
+        logj, rho; the last one the watchdog passed), the state when it failed
+        (failed_x, ...), mass and dv0."""
+        _, _, before = self.previous
+        s = self.state
+        arrays: dict[str, np.ndarray] = {}
+        for prefix, state in (("", before), ("failed_", s.arrays())):
+            for name, values in zip(("x", "y", "u", "v", "logj"), state):
+                arrays[prefix + name] = np.asarray(values, dtype=np.float64)
+            with np.errstate(all="ignore"):
+                arrays[prefix + "rho"] = s.mass / (s.dv0 * np.exp(arrays[prefix + "logj"]))
+        arrays["mass"], arrays["dv0"] = s.mass, s.dv0
+        return arrays
 
     # -- measurements --------------------------------------------------------------------
     def _measure(self):

@@ -5,6 +5,7 @@ Importing the package registers every scheme; add one by writing a module with a
 """
 
 from . import csph  # noqa: F401  (registers "csph")
-from .registry import get_scheme, names, register_scheme
+from . import depth_averaged  # noqa: F401  (registers "swe" and "sgn")
+from .registry import PARTICLES, family, get_scheme, names, names_of, register_scheme
 
-__all__ = ["get_scheme", "names", "register_scheme"]
+__all__ = ["PARTICLES", "family", "get_scheme", "names", "names_of", "register_scheme"]

@@ -6,6 +6,12 @@ needs from the validated configuration once. The scheme object it returns is wha
 ``sloshsph.model.Model`` drives: ``rates(x, y, u, v, logj, body_force)`` (body_force a physics.frame.Frame or a uniform (fx, fy)),
 ``begin_step()``, ``displacement_since_build(x, y)``, ``skin``, ``neighbourhood(...)``,
 ``surface_heights(xs, step)``, ``filtered_logj(...)``, ``set_a`` and ``last``.
+
+Every entry belongs to a model family, its ``family`` attribute (``"particles"`` where it
+has none): the particle schemes are driven by ``sloshsph.model.Model``, the
+depth-averaged ones (``"depth_averaged"``, schemes/depth_averaged.py) by
+``sloshsph.depth.DepthAveragedModel``. ``sloshsph.driver.make_model`` reads the family
+once and builds the model it names.
 """
 
 from __future__ import annotations
@@ -20,5 +26,20 @@ _SCHEMES = Registry("scheme")
 
 #: decorator: register a scheme builder under ``name``
 register_scheme = _SCHEMES.decorator
+#: register an entry object under a name: ``add_scheme(name, entry)``
+add_scheme = _SCHEMES.add
 names = _SCHEMES.names
 get_scheme = _SCHEMES.get
+
+PARTICLES = "particles"
+
+
+def family(name: str) -> str:
+    """The model family of the registered scheme ``name`` ("particles" unless its entry
+    says otherwise)."""
+    return getattr(get_scheme(name), "family", PARTICLES)
+
+
+def names_of(family_name: str) -> tuple[str, ...]:
+    """The registered schemes of one family, in registration order."""
+    return tuple(n for n in names() if family(n) == family_name)

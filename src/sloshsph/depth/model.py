@@ -1,0 +1,178 @@
+"""The depth-averaged model: a tank of shallow water ("swe") or Serre-Green-Naghdi water
+("sgn") in tank axes, advanced one step at a time (docs/method.md §D).
+
+It offers the driver what ``sloshsph.model.Model`` does (the clock ``t``, ``steps``,
+``dt``, ``previous``, ``last_step``, ``step(t_limit)``, ``surface_heights``,
+``snapshot``/``restore``, ``raise_non_finite``) with cells instead of particles:
+``has_particles`` is False, so the watchdog keeps to its checks that apply (finite
+state, collapsing time step) and no particle snapshots are written.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from ..errors import SimulationError
+from ..model.initial import tank_motion
+from ..model.model import StepReport, steps_to_land
+from ..schemes import get_scheme
+from .breaking import DRY_FRACTION, GAMMA_OFF, GAMMA_ON, update_breaking
+from .fluxes import cell_gravity
+from .state import DepthState, initial_depth_state
+from .stepper import COURANT, finish_step, residual
+
+#: below this fraction of the still depth a cell is dry: no velocity (D4)
+H_DRY_FRACTION = 1e-10
+
+#: keys of [numerics] that only the particle schemes read
+PARTICLE_KEYS = ("integrator", "kernel", "particles_per_depth", "dx", "smoothing_ratio",
+                 "sound_speed_factor", "courant", "viscosity_alpha", "mls_condition_max",
+                 "filter", "pressure_gradient", "delta", "filter_interval", "shifting",
+                 "shifting_coefficient", "wall_contact", "filter_condition_max")
+
+
+class DepthAveragedModel:
+    """A configured tank of depth-averaged liquid: ``state`` (DepthState), ``motion``,
+    the scheme's registry entry ``scheme`` and the clock ``t``, ``steps``, ``dt``."""
+
+    has_particles = False
+
+    def __init__(self, cfg):
+        self.cfg = cfg
+        self.derived = d = cfg.derived()
+        if cfg.run.threads > 0:
+            numba.set_num_threads(min(cfg.run.threads, numba.config.NUMBA_NUM_THREADS))
+        self.scheme = get_scheme(cfg.numerics.scheme)
+        self.dispersive = bool(self.scheme.dispersive)
+        self.motion = tank_motion(cfg, d)
+        self.state = s = initial_depth_state(cfg, d, self.motion, cfg.numerics.cells)
+        self.h_dry = H_DRY_FRACTION * d.fill_depth
+        self.h_min = DRY_FRACTION * d.fill_depth  # no dispersion below (D7)
+        self.reach = max(1, int(round(d.fill_depth / s.dx)))  # one still depth (D7)
+        g0 = cfg.fluid.gravity
+        self.dt_still = COURANT * s.dx / math.sqrt(g0 * d.fill_depth)  # D8 in still water
+        self.t = 0.0
+        self.steps = 0
+        self.dt = 0.0
+        self.total_mass0 = float(s.mass.sum())
+        self.last_step = StepReport()
+        self.previous = (self.t, self.steps, s.arrays())
+        n = s.n
+        self._off = np.zeros(n, dtype=np.bool_)
+        self._g = np.full(n, g0)
+        self._dh = np.empty(n)
+        self._dq = np.empty(n)
+
+    # -- one step ------------------------------------------------------------------------
+    def step(self, t_limit: float) -> None:
+        """One Heun step (D8) of size COURANT dx / max|s|, not beyond ``t_limit`` (landing
+        on it exactly, as ``Model.step``). Raises SimulationError only when the residual
+        is not finite; every other limit is the watchdog's."""
+        s = self.state
+        h, q = s.h, s.q
+        self.previous = (self.t, self.steps, (h, q))
+        f = self.motion.frame(self.t)
+        dx = s.dx
+        if self.dispersive:
+            cell_gravity(h.size, dx, f.by, f.alpha, f.px, self._g)
+            update_breaking(h, q, self._g, dx, self.reach, GAMMA_ON, GAMMA_OFF, s.breaking,
+                            self._off, self.h_min)
+        dh, dq = self._dh, self._dq
+        smax = residual(h, q, dx, f.bx, f.by, f.omega, f.alpha, f.px, f.py, self.h_dry,
+                        self.dispersive, self._off, self._g, dh, dq)
+        if not (math.isfinite(smax) and smax > 0.0):
+            self.raise_non_finite(dh, dq)
+            raise SimulationError(f"no wave speed at t = {self.t:.6g} s (step {self.steps}): "
+                                  "the tank is dry", cause="non_finite", t=self.t,
+                                  step=self.steps)
+        dt_dynamic = COURANT * dx / smax
+        n_left = steps_to_land(t_limit - self.t, dt_dynamic)
+        dt = (t_limit - self.t) / max(n_left, 1)
+        t_new = t_limit if n_left <= 1 else self.t + dt
+        f1 = self.motion.frame(t_new)
+        s.h, s.q = finish_step(h, q, dh, dq, dt, dx, f1.bx, f1.by, f1.omega, f1.alpha, f1.px,
+                               f1.py, self.h_dry, self.dispersive, self._off, self._g)
+        self.t = t_new
+        self.steps += 1
+        self.dt = dt
+        self.last_step = StepReport(umax=smax, accel2=dq * dq, dt_dynamic=dt_dynamic,
+                                    dt_acoustic=self.dt_still)
+
+    def raise_non_finite(self, *extra) -> None:
+        """SimulationError naming the first cell with a non-finite value (in the state or
+        in ``extra`` arrays); returns if everything is finite."""
+        s = self.state
+        bad = ~np.isfinite(s.h) | ~np.isfinite(s.q)
+        for a in extra:
+            bad |= ~np.isfinite(a)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise SimulationError(
+                f"non-finite state at t = {self.t:.6g} s (step {self.steps}), "
+                f"{int(bad.sum())} cells, first {i} at x = {s.x[i]:.4g} m",
+                cause="non_finite", t=self.t, step=self.steps, particle=i,
+                position=(float(s.x[i]), float(s.h[i])))
+
+    def locate(self, i: int) -> tuple[str, tuple[float, float]]:
+        """Where cell i is, for a watchdog message: text and (x, depth)."""
+        s = self.state
+        return (f"cell {i} at x = {s.x[i]:.4g} m (depth {s.h[i]:.4g} m)",
+                (float(s.x[i]), float(s.h[i])))
+
+    # -- measurements --------------------------------------------------------------------
+    def surface_heights(self, xs: np.ndarray) -> np.ndarray:
+        """Free-surface height (m above the floor) at each x: the depth interpolated
+        linearly between cell centres, the end cells' depth within dx/2 of a wall (D11)."""
+        s = self.state
+        return np.interp(np.asarray(xs, float), s.x, s.h)
+
+    # -- the run folder ------------------------------------------------------------------
+    def counts(self) -> dict:
+        """What config.toml's [derived] and summary.json add about the discretisation."""
+        s = self.state
+        return dict(n_cells=int(s.n), cell_width=s.dx, mass_total=self.total_mass0)
+
+    def describe(self) -> list[str]:
+        """The run log's lines about the model and its numerics."""
+        s = self.state
+        kind = ("Serre-Green-Naghdi with the breaking switch (D5-D7)" if self.dispersive
+                else "nonlinear shallow water (D1-D4)")
+        return [f"depth-averaged scheme {self.cfg.numerics.scheme}: {kind}, {s.n} cells of "
+                f"{s.dx:.4g} m (numerics.cells), Heun at Courant {COURANT:g} (still-water step "
+                f"{self.dt_still:.4g} s)",
+                "particle keys ignored by this scheme: " +
+                ", ".join(f"numerics.{k}" for k in PARTICLE_KEYS) + ", output.snapshot_interval"]
+
+    def failed_state_arrays(self) -> dict:
+        """failed_state.npz's arrays: the state before the failing step (h, q) and when it
+        failed (failed_h, failed_q), the cell centres x."""
+        _, _, (h, q) = self.previous
+        s = self.state
+        return dict(h=h, q=q, failed_h=s.h, failed_q=s.q, x=s.x)
+
+    # -- checkpoints ---------------------------------------------------------------------
+    def snapshot(self) -> dict:
+        """What an exact continuation needs besides the configuration: h, q, the breaking
+        flags, t, steps and dt."""
+        s = self.state
+        return dict(arrays=dict(h=s.h, q=s.q, breaking=s.breaking.astype(np.float64)),
+                    t=self.t, steps=self.steps, dt=self.dt)
+
+    def restore(self, snap: dict) -> None:
+        """Continue from ``snapshot()``'s values."""
+        a = snap["arrays"]
+        missing = {"h", "q", "breaking"} - set(a)
+        if missing:
+            raise ValueError(f"checkpoint lacks the depth-averaged arrays {sorted(missing)} "
+                             "(a particle checkpoint?)")
+        s = self.state
+        if a["h"].shape != s.h.shape:
+            raise ValueError(f"checkpoint has {a['h'].size} cells, this configuration {s.n}")
+        s.h = np.array(a["h"], dtype=np.float64)
+        s.q = np.array(a["q"], dtype=np.float64)
+        s.breaking = np.asarray(a["breaking"]) != 0.0
+        self.t, self.steps, self.dt = float(snap["t"]), int(snap["steps"]), float(snap["dt"])
+        self.previous = (self.t, self.steps, s.arrays())
