@@ -26,7 +26,7 @@ GAMMA_OFF = 0.3
 DRY_FRACTION = 1e-3
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def update_breaking(h, q, g, dx, reach, gamma_on, gamma_off, breaking, off, h_min):
     """D7: the new ``breaking`` flags from the old ones and the state (h, q), and ``off``,
     the cells without dispersion (breaking ones widened by ``reach`` cells, and the nearly

@@ -26,7 +26,7 @@ import numpy as np
 from .fluxes import velocity
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def solve_tridiagonal(a, b, c, r, w):
     """Thomas algorithm: a_i w_{i-1} + b_i w_i + c_i w_{i+1} = r_i into ``w`` (``b`` and
     ``r`` are overwritten; the matrix is diagonally dominant, no pivoting needed)."""
@@ -40,7 +40,7 @@ def solve_tridiagonal(a, b, c, r, w):
         w[i] = (r[i] - c[i] * w[i + 1]) / b[i]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def add_dispersion(h, q, g, dx, off, h_dry, dq):
     """D5-D6: adds h phi to ``dq`` in every cell where ``off`` is False; ``g`` is the
     effective gravity per cell (D1). Returns nothing; ``off`` cells get no correction."""

@@ -16,13 +16,13 @@ import numba as nb
 import numpy as np
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def velocity(h, q, h_dry):
     """u = q/h in a wet cell, 0 in a dry one (h <= h_dry) (D4)."""
     return q / h if h > h_dry else 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def limited_slope(d_minus, d_plus):
     """The MC (monotonised central) limiter of the cell's slope from its one-sided
     differences (D2): zero at an extremum, otherwise min(2|d-|, 2|d+|, |d- + d+|/2) with
@@ -34,7 +34,7 @@ def limited_slope(d_minus, d_plus):
     return s if d_minus > 0.0 else -s
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def hll_flux(hl, ul, hr, ur, g, h_dry):
     """HLL flux (mass, momentum) of D3 between the face states (hl, ul) and (hr, ur),
     with the wave-speed estimates of Toro (2001, §10.5): two-rarefaction for wet states,
@@ -75,7 +75,7 @@ def hll_flux(hl, ul, hr, ur, g, h_dry):
             (sr * fl_q - sl * fr_q + sl * sr * (qr - ql)) * inv, speed)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def swe_residual(h, q, dx, bx, by, omega, alpha, px, py, h_dry, dh, dq):
     """D1 in finite-volume form: dh/dt and dq/dt of every cell into ``dh``, ``dq``;
     returns the largest HLL wave speed (m/s) over the faces, the speed of the time step D8.
@@ -104,6 +104,7 @@ def swe_residual(h, q, dx, bx, by, omega, alpha, px, py, h_dry, dh, dq):
     _, flux_q, smax = hll_flux(hr, -ur, hr, ur, -(by + alpha * px), h_dry)
     flux_m = 0.0  # exactly (the mirror's HLL mass flux is zero)
     w2 = omega * omega
+    inv_dx = 1.0 / dx
     for k in range(1, n + 1):  # face k between cells k-1 and k
         i = k - 1
         hl = max(h[i] + 0.5 * sh[i], 0.0)
@@ -118,13 +119,13 @@ def swe_residual(h, q, dx, bx, by, omega, alpha, px, py, h_dry, dh, dq):
             f_m = 0.0
         smax = max(smax, s)
         fx = bx + alpha * (0.5 * h[i] - py) + w2 * ((i + 0.5) * dx - px)
-        dh[i] = -(f_m - flux_m) / dx
-        dq[i] = -(f_q - flux_q) / dx + h[i] * fx
+        dh[i] = (flux_m - f_m) * inv_dx
+        dq[i] = (flux_q - f_q) * inv_dx + h[i] * fx
         flux_m, flux_q = f_m, f_q
     return smax
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def cell_gravity(n, dx, by, alpha, px, g):
     """The effective gravity at the cell centres, g_i = -(b_y - alpha (x_i - p_x)) (D1),
     into ``g``."""

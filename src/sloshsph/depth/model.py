@@ -58,8 +58,10 @@ class DepthAveragedModel:
         self.steps = 0
         self.dt = 0.0
         self.total_mass0 = float(s.mass.sum())
-        self.last_step = StepReport()
+        self.last_step = StepReport(dt_acoustic=self.dt_still)
+        self._frame_t, self._frame = math.nan, None
         self.previous = (self.t, self.steps, s.arrays())
+        self._finite = bool(np.isfinite(s.h).all() and np.isfinite(s.q).all())
         n = s.n
         self._off = np.zeros(n, dtype=np.bool_)
         self._g = np.full(n, g0)
@@ -74,7 +76,7 @@ class DepthAveragedModel:
         s = self.state
         h, q = s.h, s.q
         self.previous = (self.t, self.steps, (h, q))
-        f = self.motion.frame(self.t)
+        f = self._frame if self._frame_t == self.t else self.motion.frame(self.t)
         dx = s.dx
         if self.dispersive:
             cell_gravity(h.size, dx, f.by, f.alpha, f.px, self._g)
@@ -93,17 +95,22 @@ class DepthAveragedModel:
         dt = (t_limit - self.t) / max(n_left, 1)
         t_new = t_limit if n_left <= 1 else self.t + dt
         f1 = self.motion.frame(t_new)
-        s.h, s.q = finish_step(h, q, dh, dq, dt, dx, f1.bx, f1.by, f1.omega, f1.alpha, f1.px,
+        self._frame_t, self._frame = t_new, f1  # the next step's first stage
+        s.h, s.q, self._finite = finish_step(h, q, dh, dq, dt, dx, f1.bx, f1.by, f1.omega, f1.alpha, f1.px,
                                f1.py, self.h_dry, self.dispersive, self._off, self._g)
         self.t = t_new
         self.steps += 1
         self.dt = dt
-        self.last_step = StepReport(umax=smax, accel2=dq * dq, dt_dynamic=dt_dynamic,
-                                    dt_acoustic=self.dt_still)
+        # one report, updated in place: umax the largest wave speed |u| + c; accel2 the
+        # first stage's dq/dt (the watchdog names its largest entry's cell)
+        r = self.last_step
+        r.umax, r.accel2, r.dt_dynamic = smax, dq, dt_dynamic
 
     def raise_non_finite(self, *extra) -> None:
         """SimulationError naming the first cell with a non-finite value (in the state or
         in ``extra`` arrays); returns if everything is finite."""
+        if self._finite and not extra:  # the step's own check (finish_step)
+            return
         s = self.state
         bad = ~np.isfinite(s.h) | ~np.isfinite(s.q)
         for a in extra:
@@ -174,5 +181,6 @@ class DepthAveragedModel:
         s.h = np.array(a["h"], dtype=np.float64)
         s.q = np.array(a["q"], dtype=np.float64)
         s.breaking = np.asarray(a["breaking"]) != 0.0
+        self._finite = bool(np.isfinite(s.h).all() and np.isfinite(s.q).all())
         self.t, self.steps, self.dt = float(snap["t"]), int(snap["steps"]), float(snap["dt"])
         self.previous = (self.t, self.steps, s.arrays())

@@ -21,7 +21,7 @@ from .fluxes import cell_gravity, swe_residual
 COURANT = 0.45
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def residual(h, q, dx, bx, by, omega, alpha, px, py, h_dry, dispersive, off, g, dh, dq):
     """R(U) of D1 (and D5 where ``dispersive``) into ``dh``, ``dq``; returns the largest
     wave speed."""
@@ -32,11 +32,11 @@ def residual(h, q, dx, bx, by, omega, alpha, px, py, h_dry, dispersive, off, g, 
     return smax
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def finish_step(h, q, dh1, dq1, dt, dx, bx, by, omega, alpha, px, py, h_dry, dispersive,
                 off, g):
     """The second Heun stage at t + dt (its frame's numbers given); returns the new
-    (h, q), new arrays."""
+    (h, q), new arrays, and whether every value of both is finite."""
     n = h.size
     h1 = h + dt * dh1
     q1 = q + dt * dq1
@@ -45,7 +45,9 @@ def finish_step(h, q, dh1, dq1, dt, dx, bx, by, omega, alpha, px, py, h_dry, dis
     residual(h1, q1, dx, bx, by, omega, alpha, px, py, h_dry, dispersive, off, g, dh2, dq2)
     h_new = np.empty(n)
     q_new = np.empty(n)
+    total = 0.0
     for i in range(n):
         h_new[i] = 0.5 * (h[i] + h1[i] + dt * dh2[i])
         q_new[i] = 0.5 * (q[i] + q1[i] + dt * dq2[i])
-    return h_new, q_new
+        total += abs(h_new[i]) + abs(q_new[i])  # inf or nan if any value is
+    return h_new, q_new, np.isfinite(total)

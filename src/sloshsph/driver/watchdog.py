@@ -91,7 +91,7 @@ class Watchdog:
         accelerations have blown up somewhere."""
         ratio = model.cfg.watchdog.dt_min_ratio
         if report.dt_dynamic < ratio * report.dt_acoustic:
-            self._fail(model, "time_step", int(np.argmax(report.accel2)),
+            self._fail(model, "time_step", int(np.argmax(np.abs(report.accel2))),
                        f"time step collapsed to {report.dt_dynamic:.3g} s (below "
                        f"watchdog.dt_min_ratio = {ratio:g} of the acoustic step "
                        f"{report.dt_acoustic:.3g} s; max|a| = {report.amax:.3g} m/s^2, "
