@@ -64,18 +64,21 @@ def _check_no_resonance(omega, omega_n, n):
         )
 
 
-def _modal_sum(x, t, length, depth, omega, gravity, n_modes, coefficient, y=None):
+def _modal_sum(x, t, length, depth, omega, gravity, n_modes, coefficient, y=None,
+               frequency=None):
     """Sum_n coefficient(n, omega_n, t) cos(k_n x) over odd modes, chunked to bound memory;
-    with ``y``, each mode times its depth profile cosh(k_n y)/cosh(k_n H)."""
+    with ``y``, each mode times its depth profile cosh(k_n y)/cosh(k_n H). ``frequency``
+    gives omega_n (default ``natural_frequency``, the full dispersion relation)."""
+    frequency = natural_frequency if frequency is None else frequency
     x, t, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(t, dtype=float),
                                   np.asarray(depth if y is None else y, dtype=float))
     n_all = _odd_modes(n_modes)
-    _check_no_resonance(omega, natural_frequency(n_all, length, depth, gravity), n_all)
+    _check_no_resonance(omega, frequency(n_all, length, depth, gravity), n_all)
     total = np.zeros(x.shape)
     for start in range(0, n_all.size, _MODE_CHUNK):
         n = n_all[start:start + _MODE_CHUNK].reshape((-1,) + (1,) * x.ndim)
         k = wavenumber(n, length)
-        omega_n = natural_frequency(n, length, depth, gravity)
+        omega_n = frequency(n, length, depth, gravity)
         # cosh(k y)/cosh(k H) without overflow
         profile = np.exp(k * (y - depth)) * (1.0 + np.exp(-2.0 * k * y)) / (1.0 + np.exp(-2.0 * k * depth))
         total += np.sum(coefficient(n, omega_n, t) * np.cos(k * x) * profile, axis=0)
@@ -108,7 +111,7 @@ def _sway_modes(amplitude, omega, gravity, start, phase):
 
 
 def linear_sway_elevation(x, t, length, depth, amplitude, omega, gravity=GRAVITY,
-                          start="rest_in_lab", phase=0.0, n_modes=400):
+                          start="rest_in_lab", phase=0.0, n_modes=400, dispersion="full"):
     """Linear free-surface elevation eta(x, t) of a swaying tank (docs/method.md §V2).
 
     Modal solution eta = sum_{n odd} beta_n(t) cos(k_n x) of
@@ -129,11 +132,24 @@ def linear_sway_elevation(x, t, length, depth, amplitude, omega, gravity=GRAVITY
     tilt), hence the default of 400 odd modes (n = 1, 3, ..., 799). ``phase`` is allowed
     only for ``"steady"``: the transient formulas are derived for x_T = A sin(omega t).
 
+    ``dispersion`` picks omega_n: "full" (``natural_frequency``), or the depth-averaged
+    models' "shallow" (``shallow_water_frequency``) and "serre" (``serre_frequency``),
+    docs/method.md D9: the modal equation keeps its form, P_n = 4 L omega_n^2/(g n^2 pi^2),
+    for any of them (the uniform body force projected on the modes).
+
     Returns an array of shape ``broadcast(x, t)``; same length unit as ``length``.
     """
     beta = _sway_modes(amplitude, omega, gravity, start, phase)
     return _modal_sum(x, t, length, depth, omega, gravity, n_modes,
-                      lambda n, omega_n, t: length * beta(n, omega_n, t))
+                      lambda n, omega_n, t: length * beta(n, omega_n, t),
+                      frequency=_frequency(dispersion))
+
+
+def _frequency(dispersion):
+    if dispersion not in _DISPERSION:
+        raise ValueError(f"unknown dispersion {dispersion!r}; expected one of "
+                         f"{', '.join(_DISPERSION)}")
+    return _DISPERSION[dispersion]
 
 
 def linear_sway_pressure(x, y, t, length, depth, amplitude, omega, gravity=GRAVITY,
@@ -329,3 +345,9 @@ def sgn_solitary_wave(x, t, depth, amplitude, x0=0.0, gravity=GRAVITY):
     c = math.sqrt(gravity * (H + a))
     h = H + a / np.cosh(kappa * (np.asarray(x, dtype=float) - x0 - c * t)) ** 2
     return h, c * (1.0 - H / h), c
+
+
+
+#: omega_n of each dispersion relation, by name (``linear_sway_elevation``'s ``dispersion``)
+_DISPERSION = {"full": natural_frequency, "shallow": shallow_water_frequency,
+               "serre": serre_frequency}

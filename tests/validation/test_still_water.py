@@ -19,9 +19,10 @@ G = 9.81
 OVERRIDES = {"tank.length": 0.3, "numerics.particles_per_depth": 8, "probes.x": [0.01, 0.05, 0.15, 0.25, 0.29]}
 
 
-@pytest.fixture(scope="module", params=schemes.names())
+@pytest.fixture(scope="module", params=schemes.names_of(schemes.PARTICLES))
 def still(request):
-    """Every registered scheme must hold still water."""
+    """Every registered particle scheme must hold still water (the depth-averaged ones:
+    tests/unit/test_depth_averaged.py)."""
     return simulate("still", {**OVERRIDES, "numerics.scheme": request.param}, 3.0,
                     OVERRIDES["probes.x"], 0.01)
 
@@ -112,7 +113,7 @@ def test_wall_loads_hydrostatic(still):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("scheme", schemes.names())
+@pytest.mark.parametrize("scheme", schemes.names_of(schemes.PARTICLES))
 def test_still_water_stays_level_past_the_surface_mode(scheme):
     # The paper's literal scheme (numerics.filter = "mls", pressure_gradient = "mls") grows
     # a mode one row below the surface from round-off at about +2 /s; in this tank it
