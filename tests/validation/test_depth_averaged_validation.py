@@ -66,15 +66,15 @@ def test_linear_sway_follows_the_theory_of_its_own_dispersion(linear_sway):
     # that order (measured at A/L = 5e-4: 1.6 %, i.e. the error scales with A); the
     # discretisation error at 400 cells (k1 dx = 0.008) is far below. Against the modal
     # theory with the scheme's own omega_n (theory.linear_sway_elevation, dispersion
-    # "shallow" for swe, "serre" for sgn): measured 0.64 % (swe) and 0.5 % (sgn) of
-    # max|eta|; tolerance 2 %. Against the full tanh theory the swe record is off by the
-    # dispersion it lacks, (k_n H)^2/6 in omega_n, which over 4 periods of the higher modes
-    # shows as 2.9 % (measured): the test asserts it is the worse comparison.
+    # "shallow" for swe, "serre" for sgn): measured 0.64 % (swe) and 0.86 % (sgn) of
+    # max|eta|; tolerance 2 %. Against the other relation each is off by the dispersion
+    # that separates them, (k_n H)^2/6 in omega_n, which over 4 periods of the higher modes
+    # shows as 2.9 % (swe against the full tanh theory, which the Serre relation matches to
+    # (kH)^4/90) and 2.9 % (sgn against shallow water): asserted at least twice the own.
     scheme, error = linear_sway
-    own = error("shallow" if scheme == "swe" else "serre")
-    assert own < 0.02
-    if scheme == "swe":
-        assert error("full") > 2.0 * own
+    own, other = ("shallow", "full") if scheme == "swe" else ("serre", "shallow")
+    assert error(own) < 0.02
+    assert error(other) > 2.0 * error(own)
 
 
 # -- free decay ----------------------------------------------------------------------------
