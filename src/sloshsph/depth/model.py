@@ -19,10 +19,9 @@ from ..errors import SimulationError
 from ..model.initial import tank_motion
 from ..model.model import StepReport, steps_to_land
 from ..schemes import get_scheme
-from .breaking import DRY_FRACTION, GAMMA_OFF, GAMMA_ON, update_breaking
-from .fluxes import cell_gravity
-from .state import DepthState, initial_depth_state
-from .stepper import COURANT, finish_step, residual
+from .breaking import DRY_FRACTION
+from .state import initial_depth_state
+from .stepper import COURANT, finish_step, first_stage
 
 #: below this fraction of the still depth a cell is dry: no velocity (D4)
 H_DRY_FRACTION = 1e-10
@@ -59,14 +58,15 @@ class DepthAveragedModel:
         self.dt = 0.0
         self.total_mass0 = float(s.mass.sum())
         self.last_step = StepReport(dt_acoustic=self.dt_still)
-        self._frame_t, self._frame = math.nan, None
         self.previous = (self.t, self.steps, s.arrays())
         self._finite = bool(np.isfinite(s.h).all() and np.isfinite(s.q).all())
         n = s.n
         self._off = np.zeros(n, dtype=np.bool_)
         self._g = np.full(n, g0)
-        self._dh = np.empty(n)
-        self._dq = np.empty(n)
+        self._dh, self._dq = np.empty(n), np.empty(n)  # the first stage's residual
+        self._dh_next, self._dq_next = np.empty(n), np.empty(n)  # the next one's
+        self._smax = None  # the first stage's wave speed, once evaluated
+        self._flags_in = s.breaking.copy()  # the flags the first stage starts from
 
     # -- one step ------------------------------------------------------------------------
     def step(self, t_limit: float) -> None:
@@ -76,15 +76,15 @@ class DepthAveragedModel:
         s = self.state
         h, q = s.h, s.q
         self.previous = (self.t, self.steps, (h, q))
-        f = self._frame if self._frame_t == self.t else self.motion.frame(self.t)
         dx = s.dx
-        if self.dispersive:
-            cell_gravity(h.size, dx, f.by, f.alpha, f.px, self._g)
-            update_breaking(h, q, self._g, dx, self.reach, GAMMA_ON, GAMMA_OFF, s.breaking,
-                            self._off, self.h_min)
         dh, dq = self._dh, self._dq
-        smax = residual(h, q, dx, f.bx, f.by, f.omega, f.alpha, f.px, f.py, self.h_dry,
-                        self.dispersive, self._off, self._g, dh, dq)
+        if self._smax is None:  # after set-up or a restore: the first stage here
+            f = self.motion.frame(self.t)
+            self._flags_in = s.breaking.copy()
+            self._smax = first_stage(h, q, dx, f.bx, f.by, f.omega, f.alpha, f.px, f.py,
+                                     self.h_dry, self.dispersive, self._off, self._g,
+                                     s.breaking, self.reach, self.h_min, dh, dq)
+        smax = self._smax
         if not (math.isfinite(smax) and smax > 0.0):
             self.raise_non_finite(dh, dq)
             raise SimulationError(f"no wave speed at t = {self.t:.6g} s (step {self.steps}): "
@@ -95,14 +95,19 @@ class DepthAveragedModel:
         dt = (t_limit - self.t) / max(n_left, 1)
         t_new = t_limit if n_left <= 1 else self.t + dt
         f1 = self.motion.frame(t_new)
-        self._frame_t, self._frame = t_new, f1  # the next step's first stage
-        s.h, s.q, self._finite = finish_step(h, q, dh, dq, dt, dx, f1.bx, f1.by, f1.omega, f1.alpha, f1.px,
-                               f1.py, self.h_dry, self.dispersive, self._off, self._g)
+        if self.dispersive:  # the flags the next first stage starts from (a checkpoint's)
+            self._flags_in = s.breaking.copy()
+        dh_next, dq_next = self._dh_next, self._dq_next
+        s.h, s.q, self._finite, self._smax = finish_step(
+            h, q, dh, dq, dt, dx, f1.bx, f1.by, f1.omega, f1.alpha, f1.px, f1.py, self.h_dry,
+            self.dispersive, self._off, self._g, s.breaking, self.reach, self.h_min,
+            dh_next, dq_next)
+        self._dh, self._dq, self._dh_next, self._dq_next = dh_next, dq_next, dh, dq
         self.t = t_new
         self.steps += 1
         self.dt = dt
-        # one report, updated in place: umax the largest wave speed |u| + c; accel2 the
-        # first stage's dq/dt (the watchdog names its largest entry's cell)
+        # one report, updated in place: umax the largest wave speed |u| + c; accel2 this
+        # step's first-stage dq/dt (the watchdog names its largest entry's cell)
         r = self.last_step
         r.umax, r.accel2, r.dt_dynamic = smax, dq, dt_dynamic
 
@@ -163,9 +168,9 @@ class DepthAveragedModel:
     # -- checkpoints ---------------------------------------------------------------------
     def snapshot(self) -> dict:
         """What an exact continuation needs besides the configuration: h, q, the breaking
-        flags, t, steps and dt."""
+        flags the next step starts from (before its D7 update), t, steps and dt."""
         s = self.state
-        return dict(arrays=dict(h=s.h, q=s.q, breaking=s.breaking.astype(np.float64)),
+        return dict(arrays=dict(h=s.h, q=s.q, breaking=self._flags_in.astype(np.float64)),
                     t=self.t, steps=self.steps, dt=self.dt)
 
     def restore(self, snap: dict) -> None:
@@ -181,6 +186,8 @@ class DepthAveragedModel:
         s.h = np.array(a["h"], dtype=np.float64)
         s.q = np.array(a["q"], dtype=np.float64)
         s.breaking = np.asarray(a["breaking"]) != 0.0
+        self._flags_in = s.breaking.copy()
+        self._smax = None  # the first stage again, from the restored state and flags
         self._finite = bool(np.isfinite(s.h).all() and np.isfinite(s.q).all())
         self.t, self.steps, self.dt = float(snap["t"]), int(snap["steps"]), float(snap["dt"])
         self.previous = (self.t, self.steps, s.arrays())
