@@ -7,13 +7,15 @@ models"; docs/method.md §DV).
     PYTHONPATH=src NUMBA_NUM_THREADS=1 python benchmarks/depth_averaged.py --cells 100,200,400,800
 
 The figure printed is summary.json's wall_time_s (the loop, outputs and checkpoints; the
-compiled kernels are cached by a warm-up run first). Not a test: it reports, it asserts
-nothing.
+compiled kernels are cached by a warm-up run first), with the process's CPU time and the
+load average beside it: on a shared machine the wall time grows with the other jobs, the
+CPU time much less. Not a test: it reports, it asserts nothing.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -26,9 +28,9 @@ import sloshsph
 def run_c47(scheme: str, cells: int, periods: float, folder: Path):
     cfg = sloshsph.load_config("C47", {"numerics.scheme": scheme, "numerics.cells": cells,
                                        "run.periods": periods})
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     run = sloshsph.run(cfg, out=folder, overwrite=True, quiet=True)
-    return run, time.perf_counter() - start
+    return run, time.perf_counter() - start, time.process_time() - cpu
 
 
 def wall_maxima(run, periods_kept: int = 5) -> tuple[float, float]:
@@ -60,16 +62,19 @@ def main() -> None:
         tmp = Path(tmp)
         run_c47(args.scheme, 400, 0.2, tmp / "warm")  # compile (cached) and warm up
         if not args.cells:
-            run, outer = run_c47(args.scheme, 400, args.periods, tmp / "c47")
+            run, outer, cpu = run_c47(args.scheme, 400, args.periods, tmp / "c47")
             s = run.summary
+            load = os.getloadavg()[0]
             print(f"C47 {args.scheme}, {s['n_cells']} cells, {args.periods:g} periods "
                   f"({s['simulated_time_s']:.2f} s simulated): {s['steps']} steps, wall "
                   f"{s['wall_time_s']:.2f} s in the loop ({outer:.2f} s with set-up and "
-                  f"closing), mass error {s['diagnostics']['mass_error']:.1e}")
+                  f"closing; CPU time of this process {cpu:.2f} s; load average {load:.1f} "
+                  f"on {os.cpu_count()} cores), mass error "
+                  f"{s['diagnostics']['mass_error']:.1e}")
             return
         print("cells  steps   wall_s  left_max/H  right_max/H")
         for cells in (int(c) for c in args.cells.split(",")):
-            run, _ = run_c47(args.scheme, cells, args.periods, tmp / f"c{cells}")
+            run, _, _ = run_c47(args.scheme, cells, args.periods, tmp / f"c{cells}")
             left, right = wall_maxima(run)
             print(f"{cells:5d} {run.summary['steps']:7d} {run.summary['wall_time_s']:7.2f} "
                   f"{left:11.4f} {right:12.4f}")
