@@ -9,13 +9,15 @@ Marche & Tissier 2011, J. Comput. Phys. 230, 1479, with their alpha = 1) is
 The shallow-water step gives D_swe = -g h_x + f_x, so the dispersive correction to the
 momentum is h phi with (D5)
 
-    phi = g h_x - w,   (I + T) w = g h_x + Q
+    phi = D - D_swe = D + g h_x - f_x.
 
-(a uniform f_x drops out: T f_x = 0). w comes from one tridiagonal solve per evaluation
-(D6), second-order differences, the equation multiplied by h so that it stays regular as
-h -> 0; w is an x-component, odd about a wall (w_{-1} = -w_0). Where the dispersion is
-switched off (breaking, D7, or nearly dry cells) the row is w = g h_x, i.e. phi = 0: the
-shallow-water equations there.
+D comes from one tridiagonal solve per evaluation (D6), second-order differences, the
+equation multiplied by h so that it stays regular as h -> 0; D is the acceleration of
+fluid that cannot cross a wall, so odd about it (D_{-1} = -D_0, D = 0 on the wall). h_x
+is centred inside and one-sided in the two wall cells, exact for a linear depth: a tank
+held tilted (-g h_x + f_x = 0 everywhere) gets D = 0 and phi = 0 to round-off. Where the
+dispersion is switched off (breaking, D7, or nearly dry cells) the row is D = D_swe, i.e.
+phi = 0: the shallow-water equations there.
 """
 
 from __future__ import annotations
@@ -41,9 +43,9 @@ def solve_tridiagonal(a, b, c, r, w):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def add_dispersion(h, q, g, dx, off, h_dry, dq):
+def add_dispersion(h, q, g, dx, bx, omega, alpha, px, py, off, h_dry, dq):
     """D5-D6: adds h phi to ``dq`` in every cell where ``off`` is False; ``g`` is the
-    effective gravity per cell (D1). Returns nothing; ``off`` cells get no correction."""
+    effective gravity per cell and (bx, omega, alpha, px, py) the frame of D1's f_x."""
     n = h.size
     u = np.empty(n)
     for i in range(n):
@@ -62,15 +64,21 @@ def add_dispersion(h, q, g, dx, off, h_dry, dq):
     b = np.empty(n)
     c = np.zeros(n)
     r = np.empty(n)
-    ghx = np.empty(n)
+    d_swe = np.empty(n)
     e = 1.0 / (3.0 * dx * dx)
+    w2 = omega * omega
     for i in range(n):
-        hm = h[i - 1] if i > 0 else h[0]
-        hp = h[i + 1] if i < n - 1 else h[n - 1]
-        ghx[i] = g[i] * (hp - hm) / (2.0 * dx)
+        if i == 0:
+            hx = (h[1] - h[0]) / dx
+        elif i == n - 1:
+            hx = (h[n - 1] - h[n - 2]) / dx
+        else:
+            hx = (h[i + 1] - h[i - 1]) / (2.0 * dx)
+        fx = bx + alpha * (0.5 * h[i] - py) + w2 * ((i + 0.5) * dx - px)
+        d_swe[i] = -g[i] * hx + fx
         if off[i]:
             b[i] = 1.0
-            r[i] = ghx[i]
+            r[i] = d_swe[i]
             continue
         lo = h3[i] * e
         hi = h3[i + 1] * e
@@ -78,14 +86,14 @@ def add_dispersion(h, q, g, dx, off, h_dry, dq):
         if i > 0:
             a[i] = -lo
         else:
-            b[i] += lo  # w_{-1} = -w_0
+            b[i] += lo  # D_{-1} = -D_0
         if i < n - 1:
             c[i] = -hi
         else:
-            b[i] += hi  # w_n = -w_{n-1}
-        r[i] = h[i] * ghx[i] + (2.0 / (3.0 * dx)) * (h3[i + 1] * ux2[i + 1] - h3[i] * ux2[i])
-    w = np.empty(n)
-    solve_tridiagonal(a, b, c, r, w)
+            b[i] += hi  # D_n = -D_{n-1}
+        r[i] = h[i] * d_swe[i] - (2.0 / (3.0 * dx)) * (h3[i + 1] * ux2[i + 1] - h3[i] * ux2[i])
+    d = np.empty(n)
+    solve_tridiagonal(a, b, c, r, d)
     for i in range(n):
         if not off[i]:
-            dq[i] += h[i] * (ghx[i] - w[i])
+            dq[i] += h[i] * (d[i] - d_swe[i])

@@ -31,7 +31,7 @@ def residual(h, q, dx, bx, by, omega, alpha, px, py, h_dry, dispersive, off, g, 
     smax = swe_residual(h, q, dx, bx, by, omega, alpha, px, py, h_dry, dh, dq)
     if dispersive:
         cell_gravity(h.size, dx, by, alpha, px, g)
-        add_dispersion(h, q, g, dx, off, h_dry, dq)
+        add_dispersion(h, q, g, dx, bx, omega, alpha, px, py, off, h_dry, dq)
     return smax
 
 
