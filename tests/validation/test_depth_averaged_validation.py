@@ -66,11 +66,11 @@ def test_linear_sway_follows_the_theory_of_its_own_dispersion(linear_sway):
     # that order (measured at A/L = 5e-4: 1.6 %, i.e. the error scales with A); the
     # discretisation error at 400 cells (k1 dx = 0.008) is far below. Against the modal
     # theory with the scheme's own omega_n (theory.linear_sway_elevation, dispersion
-    # "shallow" for swe, "serre" for sgn): measured 0.64 % (swe) and 0.86 % (sgn) of
+    # "shallow" for swe, "serre" for sgn): measured 0.64 % (swe) and 0.80 % (sgn) of
     # max|eta|; tolerance 2 %. Against the other relation each is off by the dispersion
     # that separates them, (k_n H)^2/6 in omega_n, which over 4 periods of the higher modes
     # shows as 2.9 % (swe against the full tanh theory, which the Serre relation matches to
-    # (kH)^4/90) and 2.9 % (sgn against shallow water): asserted at least twice the own.
+    # (kH)^4/90) and 2.8 % (sgn against shallow water): asserted at least twice the own.
     scheme, error = linear_sway
     own, other = ("shallow", "full") if scheme == "swe" else ("serre", "shallow")
     assert error(own) < 0.02
@@ -93,8 +93,8 @@ def test_free_decay_period_swe_is_sqrt_gh_and_sgn_the_full_dispersion():
     # H/L = 0.1 (k1 H = 0.31): the shallow-water period 2 L/sqrt(g H) is 1.6 % shorter than
     # the full relation's, the Serre one 1e-4 longer. A standing wave of a = 0.2 % of H
     # (below that the nonlinear shift of a shallow standing wave is < 0.05 %, measured:
-    # a = 1 % of H lengthens the sgn period by 0.23 %) over 6 periods, zero crossings at
-    # the left wall. Measured: swe -0.003 % from 2 pi/(k sqrt(gH)), sgn +0.05 % from the
+    # a = 1 % of H lengthens the sgn period by 0.2 %) over 6 periods, zero crossings at
+    # the left wall. Measured: swe -0.003 % from 2 pi/(k sqrt(gH)), sgn +0.04 % from the
     # Serre period; tolerances 0.1 % and 0.2 % (a tenth of the dispersive effect).
     depth = 0.1
     full = 2.0 * math.pi / theory.natural_frequency(1, 1.0, depth)
@@ -214,3 +214,29 @@ def test_sgn_solitary_wave_keeps_its_amplitude_and_speed():
     speed = np.polyfit(times, crest, 1)[0]
     assert abs(speed / c - 1.0) < 0.005
     assert crest[-1] - 1.5 == pytest.approx(20.0 * H, rel=0.01)
+
+
+# -- roll ----------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("scheme", ["swe", "sgn"])
+def test_a_slow_roll_is_quasi_static(scheme):
+    # The particles' test (tests/unit/test_motion_runs.py) with cells: 4 degrees about the
+    # bottom centre at omega = 0.15 omega1, ramped over half a period, 0.75 periods, L =
+    # 0.5 m, H = 0.1 m, 400 cells. The surface stays level in the laboratory,
+    # eta = -(x - L/2) tan(theta): the tank frame's f_x = -g sin(theta) and g_e = g cos(theta)
+    # of D1 at work. Linear theory expects the dynamic amplification r^2/(1 - r^2) = 2.3 %
+    # plus the ramp's end (~1.1 %); measured 2.9 % (swe) and 3.6 % (sgn) of the wall
+    # probe's quasi-static amplitude 0.23 tan(theta_a); tolerance 8 %, the particles'.
+    x = np.array([0.02, 0.1, 0.4, 0.48])
+    cfg = load_config("C47", {"tank.length": 0.5, "tank.fill_depth": 0.1,
+                              "numerics.scheme": scheme, "motion.kind": "roll",
+                              "motion.amplitude_deg": 4.0, "motion.frequency_ratio": 0.15,
+                              "motion.ramp_periods": 0.5, "run.periods": 0.75,
+                              "probes.x": list(x)})
+    sim = Simulation.from_config(cfg)
+    worst = 0.0
+    for t in np.arange(0.0, cfg.derived().duration + 1e-9, 0.02):
+        sim.run_until(t)
+        level = -(x - 0.25) * math.tan(sim.model.motion.angle(sim.t))
+        worst = max(worst, np.abs(sim.model.surface_heights(x) - 0.1 - level).max())
+    assert worst < 0.08 * 0.23 * math.tan(math.radians(4.0))
