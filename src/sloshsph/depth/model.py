@@ -72,7 +72,10 @@ class DepthAveragedModel:
     def step(self, t_limit: float) -> None:
         """One Heun step (D8) of size COURANT dx / max|s|, not beyond ``t_limit`` (landing
         on it exactly, as ``Model.step``). Raises SimulationError only when the residual
-        is not finite; every other limit is the watchdog's."""
+        is not finite; every other limit is the watchdog's.
+
+        The first stage of a step was evaluated at the end of the one before (one compiled
+        call per step): change the state between steps only through ``restore``."""
         s = self.state
         h, q = s.h, s.q
         self.previous = (self.t, self.steps, (h, q))
