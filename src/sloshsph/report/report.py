@@ -222,6 +222,17 @@ def _fmt(value, digits=3) -> str:
     return html.escape(str(value))
 
 
+def _discretisation(cfg: dict, derived: dict) -> list[list]:
+    """The report's rows about the discretisation: particles (dx, count) or, for a
+    depth-averaged scheme (docs/method.md §D), its cells."""
+    scheme = cfg.get("numerics", {}).get("scheme", "csph")
+    if "n_cells" in derived:
+        return [["scheme", scheme], ["cells", derived.get("n_cells")],
+                ["cell width (m)", derived.get("cell_width")]]
+    return [["scheme", scheme], ["dx (m)", derived.get("dx")],
+            ["particles", derived.get("n_fluid")]]
+
+
 def _table(header: list[str], rows: list[list[Any]]) -> str:
     head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
     body = "".join("<tr>" + "".join(f"<td>{_fmt(v)}</td>" for v in row) + "</tr>" for row in rows)
@@ -372,7 +383,7 @@ def write_report(run_path: str | os.PathLike, experiment_csv=None) -> Path:
         ["H (m)", params["fill_depth"]], ["L (m)", params["tank_length"]],
         ["A (m)", cfg.get("motion", {}).get("amplitude")],
         ["ω/ω1", derived.get("frequency_ratio")], ["T (s)", params["period"]],
-        ["dx (m)", derived.get("dx")], ["particles", derived.get("n_fluid")],
+        *_discretisation(cfg, derived),
         ["simulated time (s)", summary.get("simulated_time_s")],
         ["wall time (s)", summary.get("wall_time_s")],
     ]
