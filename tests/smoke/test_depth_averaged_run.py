@@ -54,7 +54,7 @@ def test_report_of_a_depth_averaged_run(run_folder):
     metrics = json.loads((report / "metrics.json").read_text())
     assert metrics["case"] == "C47"
     page = (report / "index.html").read_text(encoding="utf-8")
-    assert "<td>cells</td><td>200</td>" in page.replace(" ", "") or "cells</td><td>200" in page
+    assert "cells</td><td>200" in page
 
 
 def test_a_killed_depth_averaged_run_resumes_to_the_uninterrupted_records(tmp_path):
