@@ -170,15 +170,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_rao(args: argparse.Namespace) -> int:
-    from sloshsph.sweeps.rao import parse_ratios, plot_occurrence, plot_rao, rao_sweep
+    from sloshsph.sweeps.rao import (model_label, parse_ratios, plot_occurrence, plot_rao,
+                                     rao_sweep)
 
     ratios = parse_ratios(args.ratios) if args.ratios is not None else None  # None: RAO_RATIOS
-    sweep = rao_sweep(args.depth_ratio, args.amplitude_ratio, ratios,
-                      parse_set_options(args.set), out=args.out)
+    overrides = parse_set_options(args.set)
+    sweep = rao_sweep(args.depth_ratio, args.amplitude_ratio, ratios, overrides, out=args.out)
     status, result = _run_sweep(sweep, args)
     if result is not None:
-        rao_png = plot_rao(result.rows, result.out / "rao.png")
-        occurrence_png = plot_occurrence(result.rows, result.out / "occurrence.png")
+        model = model_label(overrides)
+        rao_png = plot_rao(result.rows, result.out / "rao.png", model=model)
+        occurrence_png = plot_occurrence(result.rows, result.out / "occurrence.png", model=model)
         print(f"{PROG}: plots {rao_png} and {occurrence_png}")
     return status
 

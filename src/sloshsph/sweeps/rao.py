@@ -30,6 +30,7 @@ from .. import theory
 from ..analysis import PROBE_X
 from ..config import load_config
 from ..errors import ConfigError
+from ..schemes import PARTICLES, family
 from .definition import Sweep, make_sweep
 
 __all__ = ["RAO_BASE", "RAO_DEFAULTS", "RAO_RATIOS", "parse_ratios", "plot_occurrence",
@@ -101,6 +102,13 @@ def rao_sweep(depth_ratio: float = 0.06, amplitude_ratio: float = 0.03,
                       out=out if out is not None else Path("sweeps") / name)
 
 
+def model_label(overrides: Mapping[str, Any] | None = None) -> str:
+    """The legend's name of the members' model: "SPH" for a particle scheme, else the
+    scheme's name ("SWE", "SGN": the depth-averaged models, docs/method.md §D)."""
+    scheme = load_config(RAO_BASE, dict(overrides or {})).numerics.scheme
+    return "SPH" if family(scheme) == PARTICLES else scheme.upper()
+
+
 # ----------------------------------------------------------------------------- plots
 
 
@@ -153,7 +161,7 @@ def _save(fig: Figure, png: str | os.PathLike) -> Path:
 
 
 def plot_rao(rows: Sequence[Mapping[str, Any]], png: str | os.PathLike,
-             probe_x: float = PROBE_X) -> Path:
+             probe_x: float = PROBE_X, model: str = "SPH") -> Path:
     """Mean maximum eta at ``probe_x`` over H against omega/omega1, with linear theory.
 
     ``rows`` as in the sweep table (summary.csv): ``frequency_ratio``, ``depth_ratio``,
@@ -188,7 +196,7 @@ def plot_rao(rows: Sequence[Mapping[str, Any]], png: str | os.PathLike,
         for regime in _REGIME_STYLE:
             pick = [i for i, m in enumerate(done) if _regime(m) == regime]
             if pick:
-                ax.plot(x[pick], y[pick], ls="none", ms=7, label=f"SPH: {regime}",
+                ax.plot(x[pick], y[pick], ls="none", ms=7, label=f"{model}: {regime}",
                         **_REGIME_STYLE[regime])
     ax.set_xlim(lo, hi)
     ax.set_ylim(min(0.0, 1.2 * measured_min), max(1.0, 1.6 * measured_max))
@@ -201,7 +209,8 @@ def plot_rao(rows: Sequence[Mapping[str, Any]], png: str | os.PathLike,
     return _save(fig, png)
 
 
-def plot_occurrence(rows: Sequence[Mapping[str, Any]], png: str | os.PathLike) -> Path:
+def plot_occurrence(rows: Sequence[Mapping[str, Any]], png: str | os.PathLike,
+                    model: str = "SPH") -> Path:
     """The (H/L, omega/omega1) plane: theory's bore band and each member's regime.
 
     The band is ``theory.bore_band`` for each A/L in the rows: shaded, the band shifted by
@@ -240,7 +249,7 @@ def plot_occurrence(rows: Sequence[Mapping[str, Any]], png: str | os.PathLike) -
         if not (math.isfinite(h_l) and math.isfinite(r)):
             continue
         regime = _regime(row)
-        label = None if regime in seen else f"SPH: {regime}"
+        label = None if regime in seen else f"{model}: {regime}"
         seen.add(regime)
         ax.plot([h_l], [r], ls="none", ms=8, label=label, **_REGIME_STYLE[regime])
     finite_freq = [f for f in freq if math.isfinite(f)] + band_edges + [0.8, 1.8]
