@@ -240,3 +240,58 @@ def test_a_slow_roll_is_quasi_static(scheme):
         level = -(x - 0.25) * math.tan(sim.model.motion.angle(sim.t))
         worst = max(worst, np.abs(sim.model.surface_heights(x) - 0.1 - level).max())
     assert worst < 0.08 * 0.23 * math.tan(math.radians(4.0))
+
+
+# -- measured motion -----------------------------------------------------------------------
+
+def _table(path, t, **columns):
+    names = ", ".join(["t", *columns])
+    rows = zip(t, *columns.values())
+    path.write_text(f"{names}\n" + "".join(", ".join(f"{v:.17g}" for v in row) + "\n"
+                                           for row in rows))
+    return str(path)
+
+
+@pytest.mark.parametrize("scheme", ["swe", "sgn"])
+def test_a_table_of_the_sway_gives_the_sway(scheme, tmp_path):
+    # the particles' M12d test with cells: L = 0.5 m, H = 0.1 m, A = 0.01 m at omega1 with
+    # a phase, 1 s; the table's rows every 0.01 s. Its spline's acceleration error is about
+    # (omega dt)^2/12 of the sway's, the response linear in it: tolerance that fraction of
+    # max|eta| (8.0e-6 m). Measured 7.5e-8 m (swe), 3.0e-7 m (sgn); the same steps.
+    xs = np.array([0.02, 0.25, 0.48])
+    cfg = load_config("C47", {"tank.length": 0.5, "tank.fill_depth": 0.1,
+                              "numerics.scheme": scheme, "run.duration": 1.0,
+                              "probes.x": list(xs), "motion.amplitude": 0.01,
+                              "motion.frequency_ratio": 1.0, "motion.phase": 0.3})
+    omega = cfg.derived().omega
+    t = np.arange(0.0, 1.0 + 1e-9, 0.01)
+    file = _table(tmp_path / "sway.csv", t, x=0.01 * np.sin(omega * t + 0.3))
+    records = []
+    for c in (cfg, cfg.with_overrides({"motion.kind": "table", "motion.file": file})):
+        sim, _, eta = _probe_records(c, xs, 1.0, 0.01)
+        records.append((eta, sim.steps))
+    (a, steps_a), (b, steps_b) = records
+    assert steps_a == steps_b
+    assert np.abs(b - a).max() < (omega * 0.01) ** 2 / 12 * np.abs(a).max()
+
+
+@pytest.mark.parametrize("scheme", ["swe", "sgn"])
+def test_a_tank_held_tilted_keeps_its_level_surface(scheme, tmp_path):
+    # a table of constant theta = 3 degrees, L = 0.5 m, H = 0.1 m, started level in the
+    # laboratory (D10), 2 s (nearly 2 T1): f_x = -g sin(theta) against g_e h_x,
+    # g_e = g cos(theta). Balanced exactly inside; the wall cells' mirror slope (D4) is the
+    # only imbalance. Measured: depth within 7.5e-5 (swe) and 3.2e-3 (sgn) of the level
+    # surface's rise (L/2) tan(theta) = 13 mm, speeds below 4e-4 sqrt(g H); tolerances 1 %
+    # and 1e-3 sqrt(g H).
+    file = _table(tmp_path / "tilt.csv", [0.0, 10.0], theta_deg=[3.0, 3.0])
+    cfg = load_config("C47", {"tank.length": 0.5, "tank.fill_depth": 0.1,
+                              "numerics.scheme": scheme, "run.duration": 2.0,
+                              "probes.x": [0.25], "motion.kind": "table", "motion.file": file})
+    sim = Simulation.from_config(cfg)
+    x = sim.state.x
+    level = 0.1 - (x - 0.25) * math.tan(math.radians(3.0))
+    rise = 0.25 * math.tan(math.radians(3.0))
+    for k in range(1, 41):
+        sim.run_until(0.05 * k)
+        assert np.abs(sim.state.h - level).max() < 0.01 * rise
+        assert np.abs(sim.state.u).max() < 1e-3 * math.sqrt(G * 0.1)
