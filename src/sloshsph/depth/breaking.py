@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 
 import numba as nb
+import numpy as np
 
 GAMMA_ON = 0.6
 GAMMA_OFF = 0.3
@@ -32,9 +33,7 @@ def update_breaking(h, q, g, dx, reach, gamma_on, gamma_off, breaking, off, h_mi
     the cells without dispersion (breaking ones widened by ``reach`` cells, and the nearly
     dry ones, h < h_min). Returns how many cells break."""
     n = h.size
-    near = off  # scratch: old flags widened by reach
-    for i in range(n):
-        near[i] = False
+    near = np.zeros(n, dtype=np.bool_)  # the old flags widened by reach
     for i in range(n):
         if breaking[i]:
             for j in range(max(0, i - reach), min(n, i + reach + 1)):
