@@ -64,18 +64,21 @@ def _check_no_resonance(omega, omega_n, n):
         )
 
 
-def _modal_sum(x, t, length, depth, omega, gravity, n_modes, coefficient, y=None):
+def _modal_sum(x, t, length, depth, omega, gravity, n_modes, coefficient, y=None,
+               frequency=None):
     """Sum_n coefficient(n, omega_n, t) cos(k_n x) over odd modes, chunked to bound memory;
-    with ``y``, each mode times its depth profile cosh(k_n y)/cosh(k_n H)."""
+    with ``y``, each mode times its depth profile cosh(k_n y)/cosh(k_n H). ``frequency``
+    gives omega_n (default ``natural_frequency``, the full dispersion relation)."""
+    frequency = natural_frequency if frequency is None else frequency
     x, t, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(t, dtype=float),
                                   np.asarray(depth if y is None else y, dtype=float))
     n_all = _odd_modes(n_modes)
-    _check_no_resonance(omega, natural_frequency(n_all, length, depth, gravity), n_all)
+    _check_no_resonance(omega, frequency(n_all, length, depth, gravity), n_all)
     total = np.zeros(x.shape)
     for start in range(0, n_all.size, _MODE_CHUNK):
         n = n_all[start:start + _MODE_CHUNK].reshape((-1,) + (1,) * x.ndim)
         k = wavenumber(n, length)
-        omega_n = natural_frequency(n, length, depth, gravity)
+        omega_n = frequency(n, length, depth, gravity)
         # cosh(k y)/cosh(k H) without overflow
         profile = np.exp(k * (y - depth)) * (1.0 + np.exp(-2.0 * k * y)) / (1.0 + np.exp(-2.0 * k * depth))
         total += np.sum(coefficient(n, omega_n, t) * np.cos(k * x) * profile, axis=0)
@@ -108,7 +111,7 @@ def _sway_modes(amplitude, omega, gravity, start, phase):
 
 
 def linear_sway_elevation(x, t, length, depth, amplitude, omega, gravity=GRAVITY,
-                          start="rest_in_lab", phase=0.0, n_modes=400):
+                          start="rest_in_lab", phase=0.0, n_modes=400, dispersion="full"):
     """Linear free-surface elevation eta(x, t) of a swaying tank (docs/method.md §V2).
 
     Modal solution eta = sum_{n odd} beta_n(t) cos(k_n x) of
@@ -129,11 +132,24 @@ def linear_sway_elevation(x, t, length, depth, amplitude, omega, gravity=GRAVITY
     tilt), hence the default of 400 odd modes (n = 1, 3, ..., 799). ``phase`` is allowed
     only for ``"steady"``: the transient formulas are derived for x_T = A sin(omega t).
 
+    ``dispersion`` picks omega_n: "full" (``natural_frequency``), or the depth-averaged
+    models' "shallow" (``shallow_water_frequency``) and "serre" (``serre_frequency``),
+    docs/method.md D9: the modal equation keeps its form, P_n = 4 L omega_n^2/(g n^2 pi^2),
+    for any of them (the uniform body force projected on the modes).
+
     Returns an array of shape ``broadcast(x, t)``; same length unit as ``length``.
     """
     beta = _sway_modes(amplitude, omega, gravity, start, phase)
     return _modal_sum(x, t, length, depth, omega, gravity, n_modes,
-                      lambda n, omega_n, t: length * beta(n, omega_n, t))
+                      lambda n, omega_n, t: length * beta(n, omega_n, t),
+                      frequency=_frequency(dispersion))
+
+
+def _frequency(dispersion):
+    if dispersion not in _DISPERSION:
+        raise ValueError(f"unknown dispersion {dispersion!r}; expected one of "
+                         f"{', '.join(_DISPERSION)}")
+    return _DISPERSION[dispersion]
 
 
 def linear_sway_pressure(x, y, t, length, depth, amplitude, omega, gravity=GRAVITY,
@@ -268,3 +284,70 @@ def monaghan_viscosity(alpha, h, c0, dim=2):
     """
     return np.asarray(alpha, dtype=float) * np.asarray(h, dtype=float) \
         * np.asarray(c0, dtype=float) / (2.0 * (dim + 2))
+
+
+# -- depth-averaged references (docs/method.md §D, §DV) ------------------------------------
+
+
+def shallow_water_frequency(n, length, depth, gravity=GRAVITY):
+    """omega_n = k_n sqrt(g H): the non-dispersive shallow-water limit of
+    ``natural_frequency`` (docs/method.md D9), what the "swe" scheme should give."""
+    return wavenumber(n, length) * np.sqrt(gravity * np.asarray(depth, dtype=float))
+
+
+def serre_frequency(n, length, depth, gravity=GRAVITY):
+    """omega_n = k_n sqrt(g H) / sqrt(1 + (k_n H)^2/3): the linear dispersion relation of
+    the Serre-Green-Naghdi equations (docs/method.md D9), a Pade (1,1) approximant of
+    tanh(kH)/(kH), what the "sgn" scheme should give."""
+    k = wavenumber(n, length)
+    kh = k * np.asarray(depth, dtype=float)
+    return k * np.sqrt(gravity * np.asarray(depth, dtype=float)) / np.sqrt(1.0 + kh * kh / 3.0)
+
+
+def stoker_dam_break(x, t, h_left, h_right, x0=0.0, gravity=GRAVITY):
+    """Depth h(x, t) and velocity u(x, t) of the wet-bed dam break of the shallow-water
+    equations (Stoker 1957, ch. 10.8; docs/method.md §DV): still water h_left for x < x0,
+    h_right > 0 beyond, released at t = 0. A rarefaction fan back into the left reservoir,
+    a uniform state (h2, u2), and a bore of speed s into the right water; (h2, u2) from
+    the Riemann invariant u2 = 2 (sqrt(g h_left) - sqrt(g h2)) through the fan and the
+    jump condition u2 = (h2 - h_right) sqrt(g (h2 + h_right) / (2 h2 h_right)).
+    Returns (h, u, s) with h, u shaped like x (t > 0 a scalar)."""
+    if not 0.0 < h_right < h_left:
+        raise ValueError("need 0 < h_right < h_left for a wet-bed dam break")
+    if t <= 0.0:
+        raise ValueError("t must be positive")
+    g = gravity
+    c0 = math.sqrt(g * h_left)
+
+    def mismatch(h2):
+        jump = (h2 - h_right) * math.sqrt(g * (h2 + h_right) / (2.0 * h2 * h_right))
+        return 2.0 * (c0 - math.sqrt(g * h2)) - jump
+
+    h2 = brentq(mismatch, h_right, h_left, xtol=1e-15, rtol=1e-15)
+    c2 = math.sqrt(g * h2)
+    u2 = 2.0 * (c0 - c2)
+    s = h2 * u2 / (h2 - h_right)  # mass across the bore
+    xi = (np.asarray(x, dtype=float) - x0) / t
+    fan_h = (2.0 * c0 - xi) ** 2 / (9.0 * g)
+    fan_u = 2.0 / 3.0 * (c0 + xi)
+    h = np.where(xi < -c0, h_left, np.where(xi < u2 - c2, fan_h, np.where(xi < s, h2, h_right)))
+    u = np.where(xi < -c0, 0.0, np.where(xi < u2 - c2, fan_u, np.where(xi < s, u2, 0.0)))
+    return h, u, s
+
+
+def sgn_solitary_wave(x, t, depth, amplitude, x0=0.0, gravity=GRAVITY):
+    """The exact solitary wave of the Serre-Green-Naghdi equations (Serre 1953;
+    docs/method.md §DV): h = H + a sech^2(kappa (x - x0 - c t)),
+    kappa = sqrt(3 a / (4 H^2 (H + a))), c = sqrt(g (H + a)), u = c (1 - H/h).
+    Returns (h, u, c)."""
+    H, a = float(depth), float(amplitude)
+    kappa = math.sqrt(3.0 * a / (4.0 * H * H * (H + a)))
+    c = math.sqrt(gravity * (H + a))
+    h = H + a / np.cosh(kappa * (np.asarray(x, dtype=float) - x0 - c * t)) ** 2
+    return h, c * (1.0 - H / h), c
+
+
+
+#: omega_n of each dispersion relation, by name (``linear_sway_elevation``'s ``dispersion``)
+_DISPERSION = {"full": natural_frequency, "shallow": shallow_water_frequency,
+               "serre": serre_frequency}
