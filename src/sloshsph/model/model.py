@@ -80,7 +80,6 @@ class Model:
         self.motion = tank_motion(cfg, d)
         self.state = initial_state(cfg, d, self.motion)
         self.scheme = get_scheme(cfg.numerics.scheme)(cfg, d, self.state)
-
         self.integrator = get_integrator(cfg.numerics.integrator)
         self.t = 0.0
         self.steps = 0
