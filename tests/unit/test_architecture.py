@@ -105,7 +105,8 @@ ALLOWED = {
     "integrators": {"registry"},
     "model": {"physics", "schemes", "integrators", "errors", "constants"},
     "io": {"config", "errors", "constants", "version"},
-    "driver": {"model", "io", "config", "errors", "constants", "version"},
+    # analysis: the steady-state stop applies the report's own rule (analysis.periods)
+    "driver": {"model", "io", "config", "errors", "constants", "version", "analysis"},
     "analysis": {"io", "constants", "theory", "errors"},
 }
 

@@ -15,11 +15,11 @@ from typing import Any
 
 import numpy as np
 
-from ..constants import GRAVITY
+from ..constants import GRAVITY, STEADY_MIN_PERIODS, STEADY_RTOL
 from ..io.files import jsonable
 from .bores import track_bore_fronts
 from .breaking import breaking_per_period
-from .periods import period_windows, quiet_phase
+from .periods import period_windows, quiet_window_start
 from .waves import peaks_per_period, probe_mean_maximum, runup, window_mean
 
 __all__ = ["as_dict", "member_metrics", "probe_label", "run_metrics", "run_parameters"]
@@ -55,7 +55,8 @@ def run_parameters(handle) -> dict[str, Any]:
     }
 
 
-def run_metrics(handle, rtol=0.1, min_periods=3, celerity_periods=2) -> dict[str, Any]:
+def run_metrics(handle, rtol=STEADY_RTOL, min_periods=STEADY_MIN_PERIODS,
+                celerity_periods=2) -> dict[str, Any]:
     """All bore metrics of one run folder (a ``RunHandle``) as a JSON-serialisable dict.
 
     Keys (NaN is written as null). Per-period lists of a probe use windows
@@ -159,7 +160,7 @@ def run_metrics(handle, rtol=0.1, min_periods=3, celerity_periods=2) -> dict[str
 
     walls = {}
     for wall, i in (("left", int(np.argmin(probe_x))), ("right", int(np.argmax(probe_x)))):
-        t0 = (quiet_phase(t, eta[i], T) - 1.0) * T
+        t0 = quiet_window_start(t, eta[i], T)
         ru = runup(t, eta[i], T, t0=t0)
         delays = [d for d in ru.delay_over_T if math.isfinite(d)]
         walls[wall] = {
@@ -182,7 +183,7 @@ def probe_label(x: float) -> str:
     return f"x{x:g}"
 
 
-def member_metrics(handle, rtol=0.1, min_periods=3) -> dict[str, Any]:
+def member_metrics(handle, rtol=STEADY_RTOL, min_periods=STEADY_MIN_PERIODS) -> dict[str, Any]:
     """Per-member numbers for the sweep table, from the run folder only.
 
     ``eta_max_mean_x<probe>`` (m): at each probe, the mean maximum wave height of

@@ -17,11 +17,14 @@ import math
 
 import numpy as np
 
+from ..constants import STEADY_MIN_PERIODS, STEADY_RTOL
+
 __all__ = [
     "period_maxima",
     "period_ranges",
     "period_windows",
     "quiet_phase",
+    "quiet_window_start",
     "sample_step",
     "steady_start_from_maxima",
     "steady_state_start",
@@ -86,6 +89,13 @@ def quiet_phase(t, eta, period, bins=40) -> float:
     return float((np.argmin(mean) + 0.5) / bins)
 
 
+def quiet_window_start(t, eta, period) -> float:
+    """t0 (s) = (quiet_phase - 1) T: the start of a probe's windows, one period before its
+    first quiet phase (window 0 is then the incomplete start-up). The one choice of the
+    windows shared by metrics.json, the sweep table and the steady-state stop."""
+    return (quiet_phase(t, eta, period) - 1.0) * float(period)
+
+
 def _per_period(t, eta, period, t0, reducer) -> np.ndarray:
     eta = np.asarray(eta, dtype=float)
     out = []
@@ -114,7 +124,8 @@ def period_ranges(t, eta, period, t0=0.0) -> np.ndarray:
     return _per_period(t, eta, period, t0, lambda v: float(np.nanmax(v) - np.nanmin(v)))
 
 
-def steady_state_start(t, eta, period, rtol=0.1, min_periods=3, t0=0.0) -> int | None:
+def steady_state_start(t, eta, period, rtol=STEADY_RTOL, min_periods=STEADY_MIN_PERIODS,
+                       t0=0.0) -> int | None:
     """First period of the steady state of ``eta``, or None if it is not reached.
 
     Rule: the per-period maxima have reached a steady state from period s on when all of

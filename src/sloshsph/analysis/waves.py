@@ -14,7 +14,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.signal import find_peaks
 
-from .periods import period_maxima, period_ranges, period_windows, quiet_phase, steady_start_from_maxima
+from ..constants import STEADY_MIN_PERIODS, STEADY_RTOL
+from .periods import (period_maxima, period_ranges, period_windows, quiet_window_start,
+                      steady_start_from_maxima)
 
 __all__ = [
     "MeanMaximum",
@@ -40,7 +42,8 @@ class MeanMaximum:
     maxima: list[float] = field(default_factory=list)  #: all per-period maxima (NaN: incomplete)
 
 
-def mean_period_maximum(t, eta, period, last=None, rtol=0.1, min_periods=3, t0=0.0) -> MeanMaximum:
+def mean_period_maximum(t, eta, period, last=None, rtol=STEADY_RTOL,
+                        min_periods=STEADY_MIN_PERIODS, t0=0.0) -> MeanMaximum:
     """Mean of the per-period maxima, over the steady periods or the last ``last`` periods.
 
     Why: the paper's response curve is the mean maximum elevation once the response has
@@ -77,7 +80,8 @@ def mean_period_maximum(t, eta, period, last=None, rtol=0.1, min_periods=3, t0=0
     )
 
 
-def probe_mean_maximum(t, eta, period, rtol=0.1, min_periods=3) -> tuple[float, MeanMaximum]:
+def probe_mean_maximum(t, eta, period, rtol=STEADY_RTOL,
+                       min_periods=STEADY_MIN_PERIODS) -> tuple[float, MeanMaximum]:
     """THE mean maximum wave height of one probe record: ``(t0, MeanMaximum)``.
 
     One definition for every consumer: ``metrics.json`` (``run_metrics``, a probe's
@@ -98,7 +102,7 @@ def probe_mean_maximum(t, eta, period, rtol=0.1, min_periods=3) -> tuple[float, 
     ``t0`` (s) is returned so that other per-window statistics (``window_mean``) use the
     same windows.
     """
-    t0 = (quiet_phase(t, eta, period) - 1.0) * float(period)
+    t0 = quiet_window_start(t, eta, period)
     return t0, mean_period_maximum(t, eta, period, rtol=rtol, min_periods=min_periods, t0=t0)
 
 
@@ -130,7 +134,7 @@ class PeakCount:
 
 
 def peaks_per_period(t, eta, period, prominence=0.15, min_prominence=0.0, last=None,
-                     rtol=0.1, min_periods=3, t0=0.0) -> PeakCount:
+                     rtol=STEADY_RTOL, min_periods=STEADY_MIN_PERIODS, t0=0.0) -> PeakCount:
     """Number of distinct peaks of ``eta`` per forcing period.
 
     Why: near resonance the wall probes see the bore followed by a train of secondary

@@ -15,7 +15,7 @@ from typing import Any, ClassVar, Literal, Union, get_args, get_origin
 from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator,
                       model_validator)
 
-from ..constants import GRAVITY
+from ..constants import GRAVITY, STEADY_MIN_PERIODS, STEADY_RTOL
 from ..errors import ConfigError
 from .derived import Derived, derive, fill_depth, initial_tilt, pivot
 from .layers import EXCLUSIVE_GROUPS, alternatives_message, apply_overrides
@@ -287,6 +287,19 @@ class RunConfig(_Section):
     periods: float | None = Field(20.0, gt=0, description="periods of the forcing (default; or give duration)")
     duration: float | None = Field(None, gt=0, description="s, simulated time")
     threads: int = Field(0, ge=0, description="threads for the compiled kernels (0 = all cores)")
+    stop_when_steady: bool = Field(
+        False, description="stop (completed) once the per-period maxima at run.steady_probes are "
+        "steady by the report's rule for run.steady_periods periods (needs a sway or roll); "
+        "summary.json says so in stopped_steady")
+    steady_periods: int = Field(
+        STEADY_MIN_PERIODS, ge=2, description="periods, how many consecutive steady periods "
+        "stop the run (default: the report's min_periods)")
+    steady_rtol: float = Field(
+        STEADY_RTOL, gt=0, le=1, description="1, the steady band's width over the median "
+        "crest-to-trough range (default: the report's rtol)")
+    steady_probes: tuple[float, ...] | None = Field(
+        None, min_length=1, description="m, the probes (positions among probes.x) that must be "
+        "steady (default: all of probes.x)")
 
 
 class ProbesConfig(_Section):
@@ -440,6 +453,7 @@ class Config(_Section):
             raise ConfigError(f"{self.numerics.dx} m gives fewer than 4 particles across the fill "
                               f"depth {depth} m", key="numerics.dx")
         self._check_motion(depth)
+        self._check_steady_stop()
         if self.pressure is not None:
             self._check_sensors()
         return self
@@ -465,6 +479,19 @@ class Config(_Section):
                 f"level in the laboratory, reaches {depth - rise:.4g} to {depth + rise:.4g} m at "
                 f"the walls: outside the tank (0, {self.tank.height}) m",
                 key="motion.file" if m.kind == "table" else "motion.phase")
+
+    def _check_steady_stop(self) -> None:
+        """run.stop_when_steady counts forcing periods at the probes: it needs a periodic
+        motion, and run.steady_probes must name probes that are recorded."""
+        probes = self.probes.x
+        for k, x in enumerate(self.run.steady_probes or ()):
+            if x not in probes:
+                raise ConfigError(f"{x} m is not one of probes.x {list(probes)} (the stop reads "
+                                  "the recorded probes)", key=f"run.steady_probes[{k}]")
+        if self.run.stop_when_steady and self.motion.kind not in ("sway", "roll"):
+            raise ConfigError(f'needs a periodic forcing (motion.kind "sway" or "roll"), not '
+                              f'{self.motion.kind!r}: steadiness is judged period by period',
+                              key="run.stop_when_steady")
 
     def _check_sensors(self) -> None:
         """[pressure]: every point on a wall, the radius between 2 dx and the kernel

@@ -3,7 +3,9 @@
 
 How a run stops, and what it leaves:
 
-* completed: every output closed, a final checkpoint, summary.json ``completed``;
+* completed: every output closed, a final checkpoint, summary.json ``completed``; with
+  ``run.stop_when_steady`` possibly before the end, once the probes are steady
+  (``steady.SteadyStop``), and summary.json says where in ``stopped_steady``;
 * SIGINT or SIGTERM: the signal only sets a flag; the loop stops at the end of the step
   it is in (milliseconds), closes the outputs, writes a checkpoint and marks
   ``interrupted``. A second signal stops at once (no new checkpoint; the last periodic
@@ -38,6 +40,7 @@ from .progress import Progress
 from .samplers import make_outputs
 from .signals import Stopped, StopRequest, stop_signals
 from .simulation import Simulation
+from .steady import SteadyStateReached, steady_stop
 
 
 def derived_table(sim) -> dict:
@@ -206,8 +209,16 @@ def _drive(folder: Path, sim, outputs, logger, summary: dict, quiet: bool,
         with stop_signals(stop):
             try:
                 sim.outputs = outputs
-                sim.callbacks = [progress, checkpointer]
-                sim.run_until(d.duration)
+                steady = steady_stop(folder, sim, outputs)
+                sim.callbacks = [progress, checkpointer] if steady is None else [
+                    progress, steady, checkpointer]
+                try:
+                    sim.run_until(d.duration)
+                except SteadyStateReached as exc:
+                    summary["stopped_steady"] = exc.record
+                    logger.info("stopping: the probes are steady (%s); %.3g of %.3g periods "
+                                "not run", exc, exc.record["periods_saved"],
+                                exc.record["periods_planned"])
                 status = "completed"
             except SimulationError as exc:
                 status, error, failure, cause = "failed", str(exc), exc.details(), exc

@@ -30,7 +30,9 @@ class _SingleFileOutput:
 
 class ProbeOutput(_SingleFileOutput):
     """Wave probes (M15) at cfg.probes.x: eta = y_s - H, the tank (pivot) displacement
-    and, for a rotating tank, its angle theta."""
+    and, for a rotating tank, its angle theta. ``listeners`` are called as
+    ``listener(t, eta)`` with every sample written (the steady-state stop reads the record
+    as it is sampled, without reading the file back)."""
 
     name = "probes"
 
@@ -41,11 +43,14 @@ class ProbeOutput(_SingleFileOutput):
         self.writer = ProbeWriter(folder / "probes.nc", self.x, attrs, resume_records=resume,
                                   theta=self.motion.rotates)
         self.depth = sim.derived.fill_depth
+        self.listeners: list = []
 
     def sample(self, sim) -> None:
         eta = sim.model.surface_heights(self.x) - self.depth
         theta = self.motion.angle(sim.t) if self.motion.rotates else 0.0
         self.writer.append(sim.t, eta, self.motion.displacement(sim.t), theta)
+        for listener in self.listeners:
+            listener(sim.t, eta)
 
 
 class SurfaceOutput(_SingleFileOutput):

@@ -19,7 +19,7 @@ import numpy as np
 
 from .records import DEFAULT_FLUSH_EVERY, RecordWriter, float_vector, same_coordinate
 
-__all__ = ["PARTICLE_FIELDS", "ParticleWriter", "ProbeWriter", "SurfaceWriter"]
+__all__ = ["PARTICLE_FIELDS", "ParticleWriter", "ProbeWriter", "SurfaceWriter", "read_probe_record"]
 
 
 class ProbeWriter(RecordWriter):
@@ -122,6 +122,23 @@ class ProbeWriter(RecordWriter):
         self._eta.clear()
         self._tank_x.clear()
         self._theta.clear()
+
+
+def read_probe_record(path: str | os.PathLike, n_records: int) -> tuple[np.ndarray, np.ndarray]:
+    """The first ``n_records`` samples of probes.nc: ``(time (n,), eta (probe_x, n))``, both
+    float64 exactly as written (NaN where a probe was dry, not masked).
+
+    Why: a resumed run's callbacks that keep the probe record (the steady-state stop)
+    rebuild it from the file, cut back to the checkpoint, so they continue with the very
+    numbers the uninterrupted run held in memory."""
+    with netCDF4.Dataset(path) as ds:
+        ds.set_auto_mask(False)
+        if ds.dimensions["time"].size < n_records:
+            raise ValueError(f"{path} holds {ds.dimensions['time'].size} records, "
+                             f"{n_records} were asked for")
+        t = np.asarray(ds["time"][:n_records], dtype=np.float64)
+        eta = np.asarray(ds["eta"][:, :n_records], dtype=np.float64)
+    return t, eta
 
 
 class SurfaceWriter(RecordWriter):
