@@ -43,6 +43,10 @@ RAO_DEFAULTS: dict[str, Any] = {
     "numerics.particles_per_depth": 6,  # C47's coarse default: ~4 min per member on one core
     "run.periods": 8,                   # the mean maximum: over the steady periods, else the last 3
     "output.snapshot_interval": 0.0,    # no particle snapshots: probes and surface suffice
+    # stop a member once its 5 cm probe (the curve's) is steady by the report's rule:
+    # run.periods becomes a cap, and no member runs periods its mean maximum does not use
+    "run.stop_when_steady": True,
+    "run.steady_probes": [PROBE_X],
 }
 """Resolution and length of each ``sloshsph rao`` member (``--set`` overrides them)."""
 
