@@ -6,6 +6,7 @@ Python API (docs in README):
     run.probes                      # xarray.Dataset of probes.nc
     sloshsph.open_run("runs/C47")
     sloshsph.resume("runs/C47")     # continue an interrupted or killed run
+    sloshsph.converge("C47", ppd=(8, 12, 18))  # a resolution ladder: order, extrapolation, GCI
 """
 
 import os as _os
@@ -22,5 +23,23 @@ from .api import resume, run  # noqa: E402
 from .errors import ConfigError, SimulationError  # noqa: E402
 from .io.runhandle import RunHandle, open_run  # noqa: E402
 
-__all__ = ["Config", "ConfigError", "RunHandle", "SimulationError", "__version__", "load_config",
-           "open_run", "resume", "run"]
+
+def converge(case="C47", ppd=(8, 12, 18), overrides=None, out=None, **kwargs):
+    """Run ``case`` at each particles-per-depth value of ``ppd`` (a sweep on
+    dask.distributed, reusing finished members) and judge how each metric converges;
+    returns a ``ConvergenceResult`` (``.metrics``: name -> GridConvergence with the
+    observed order, Richardson extrapolation, GCI uncertainty and verdict; ``.rows``: the
+    convergence.csv table). Keywords: ``scheduler``, ``client``, ``n_workers``, ``quiet``,
+    ``assumed_order``; see ``sloshsph.sweeps.converge.converge`` and README, "Converged
+    answers".
+
+    Defined here, not in api.py: the sweeps' tasks import api (run, resume), so api
+    importing the sweeps would close an import circle; and imported on call, so that
+    ``import sloshsph`` does not load the sweeps and plotting.
+    """
+    from .sweeps.converge import converge as _converge
+
+    return _converge(case, ppd, overrides, out, **kwargs)
+
+__all__ = ["Config", "ConfigError", "RunHandle", "SimulationError", "__version__", "converge",
+           "load_config", "open_run", "resume", "run"]

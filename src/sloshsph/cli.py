@@ -1,4 +1,5 @@
-"""The ``sloshsph`` command: run a case, list the built-in cases, show a resolved configuration.
+"""The ``sloshsph`` command: run a case, list the built-in cases, show a resolved configuration,
+report, sweep, rao and converge.
 
 Bad input never ends in a traceback: configuration errors print one line naming the key
 and exit with status 2 (argparse's status for usage errors), and so do an output location
@@ -183,6 +184,20 @@ def cmd_rao(args: argparse.Namespace) -> int:
     return status
 
 
+def cmd_converge(args: argparse.Namespace) -> int:
+    from sloshsph.sweeps.converge import converge_sweep, measure_convergence, parse_ppd
+
+    sweep = converge_sweep(args.case, parse_ppd(args.ppd), parse_set_options(args.set),
+                           out=args.out)  # ConfigError: exit 2, nothing run
+    status, result = _run_sweep(sweep, args)
+    if result is not None:
+        measured = measure_convergence(sweep)
+        verdicts = ", ".join(f"{name}: {g.verdict}" for name, g in measured.metrics.items())
+        print(f"{PROG}: convergence of {len(measured.metrics)} metrics in {measured.csv} "
+              f"({verdicts})")
+    return status
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     from sloshsph.report import write_report
 
@@ -254,6 +269,19 @@ def build_parser() -> argparse.ArgumentParser:
     rao_p.add_argument("--out", metavar="DIR", help="sweep folder (default: sweeps/rao-h<H/L>-a<A/L>)")
     rao_p.add_argument("--quiet", action="store_true", help="no progress display")
     rao_p.set_defaults(func=cmd_rao)
+
+    converge_p = commands.add_parser(
+        "converge", help="run a case at several resolutions (a sweep); per metric the observed "
+                         "order, Richardson extrapolation, uncertainty (GCI) and a verdict")
+    converge_p.add_argument("case", nargs="?", default="C47", metavar="CASE", help=case_help)
+    converge_p.add_argument("--ppd", default="8,12,18", metavar="N,N,N",
+                            help="particles per depth of the ladder, comma-separated (default "
+                                 "8,12,18; three or more for an observed order)")
+    converge_p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
+    converge_p.add_argument("--scheduler", metavar="ADDRESS", help=scheduler_help)
+    converge_p.add_argument("--out", metavar="DIR", help="folder (default: sweeps/converge-<case name>)")
+    converge_p.add_argument("--quiet", action="store_true", help="no progress display")
+    converge_p.set_defaults(func=cmd_converge)
     return parser
 
 

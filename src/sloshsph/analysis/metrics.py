@@ -22,7 +22,8 @@ from .breaking import breaking_per_period
 from .periods import period_windows, quiet_window_start
 from .waves import peaks_per_period, probe_mean_maximum, runup, window_mean
 
-__all__ = ["as_dict", "member_metrics", "probe_label", "run_metrics", "run_parameters"]
+__all__ = ["as_dict", "member_metrics", "probe_label", "run_metrics", "run_parameters",
+           "scalar_metrics"]
 
 
 def _over(values, scale):
@@ -214,3 +215,43 @@ def member_metrics(handle, rtol=STEADY_RTOL, min_periods=STEADY_MIN_PERIODS) -> 
         metrics[f"eta_max_mean_{label}"] = mm.mean
         metrics[f"eta_mean_{label}"] = window_mean(t, eta[i], period, mm.periods, t0)
     return metrics
+
+
+def _finite(value) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        return math.nan
+    return value if math.isfinite(value) else math.nan
+
+
+def scalar_metrics(metrics: dict[str, Any],
+                   min_periods: int = STEADY_MIN_PERIODS) -> dict[str, tuple[float, str]]:
+    """The numbers of one ``run_metrics`` dict (metrics.json) that a resolution study
+    compares, as ``{name: (value, unit)}`` (NaN where the run could not measure it).
+
+    - ``eta_max_mean_x<probe>`` (m): each probe's ``mean_max_m`` (the sweep table's name);
+    - ``peaks_mean_x<probe>`` (1): its ``peaks_mean``, peaks per period;
+    - ``celerity_over_sqrt_gH`` (1): the median bore celerity ``c_over_sqrt_gH``;
+    - ``runup_max_<wall>_m`` (m) and ``runup_delay_<wall>_over_T`` (1): the run-up at the
+      probe nearest each wall, the mean of its per-period maxima over the last
+      ``min_periods`` periods that have one (the reduction ``mean_delay_over_T`` already
+      uses), and ``mean_delay_over_T``.
+
+    Why these reductions: each is a number metrics.json holds or the mean metrics.json
+    would give, so a converged value is the value a report of a finer run would print.
+    """
+    out: dict[str, tuple[float, str]] = {}
+    for probe in metrics.get("probes") or []:
+        label = probe_label(float(probe["x_m"]))
+        out[f"eta_max_mean_{label}"] = (_finite(probe.get("mean_max_m")), "m")
+        out[f"peaks_mean_{label}"] = (_finite(probe.get("peaks_mean")), "1")
+    celerity = metrics.get("celerity") or {}
+    out["celerity_over_sqrt_gH"] = (_finite(celerity.get("c_over_sqrt_gH")), "1")
+    for wall in ("left", "right"):
+        ru = (metrics.get("runup") or {}).get(wall) or {}
+        maxima = [v for v in map(_finite, ru.get("max_m") or []) if math.isfinite(v)]
+        out[f"runup_max_{wall}_m"] = (float(np.mean(maxima[-min_periods:])) if maxima
+                                      else math.nan, "m")
+        out[f"runup_delay_{wall}_over_T"] = (_finite(ru.get("mean_delay_over_T")), "1")
+    return out
