@@ -1,4 +1,4 @@
-"""Grid convergence (analysis/convergence.py, docs/method.md §V7) on manufactured
+"""Grid convergence (analysis/convergence.py, docs/method.md §V11) on manufactured
 sequences f = f0 + C h^p, where the observed order, the extrapolation and the asymptotic
 check have exact answers, for constant and non-constant refinement ratios. Tolerances are
 round-off: the order comes from differences of the values, as small as 4e-6 (C h^2 at 18

@@ -1,5 +1,5 @@
 """Grid convergence of one measured quantity: the observed order, Richardson extrapolation,
-the grid convergence index (GCI) and a verdict (docs/method.md §V7, G1-G6).
+the grid convergence index (GCI) and a verdict (docs/method.md §V11, G1-G6).
 
 Plain functions of numbers, so the same rule judges a sloshsph ladder
 (``sloshsph converge``), another code's results or a manufactured sequence.
@@ -11,7 +11,7 @@ uncertainty due to discretization in CFD applications", *J. Fluids Eng.* 130 (20
 078001. Grids are numbered from the finest: h1 < h2 < h3, values f1, f2, f3,
 r21 = h2/h1, r32 = h3/h2, e21 = f2 - f1, e32 = f3 - f2.
 
-* G1, the convergence ratio R = e21/e32: 0 < R < 1 monotone convergence (the error
+* G1, the convergence ratio R = e21/e32: 0 <= R < 1 monotone convergence (the error
   shrinks with h and keeps its sign), R < 0 oscillatory, R > 1 divergence. Only a
   monotone converging triplet has an order to trust; the others get the verdict instead.
 * G2, the observed order p: with a constant ratio r, p = ln(e32/e21)/ln r; in general
@@ -24,7 +24,7 @@ r21 = h2/h1, r32 = h3/h2, e21 = f2 - f1, e32 = f3 - f2.
   (Roache 1998, §5.6). ``uncertainty`` is the same band in the quantity's unit,
   U = Fs |e21|/(r21^p - 1), so a quantity near zero still gets a band.
 * G5, oscillatory convergence: no order and no extrapolation; the band is
-  U = 3 (max f - min f) over the grids (Eça & Hoekstra, *J. Comput. Phys.* 262 (2014) 104,
+  U = 3 (max f - min f) over the grids (after Eça & Hoekstra, *J. Comput. Phys.* 262 (2014) 104,
   the oscillating case of their least-squares procedure), centred on f1.
 * G6, the asymptotic-range check: GCI32/(r21^p GCI21) in absolute terms,
   (|e32|/(r32^p - 1))/(r21^p |e21|/(r21^p - 1)), is 1 when the three grids lie on one

@@ -1,6 +1,6 @@
 """The figure of one quantity's grid convergence (``sloshsph converge``): its value against
 dx, the Richardson extrapolation to dx = 0 with the fitted curve, and the uncertainty
-band of the finest grid (docs/method.md §V7)."""
+band of the finest grid (docs/method.md §V11)."""
 
 from __future__ import annotations
 

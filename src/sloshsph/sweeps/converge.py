@@ -1,5 +1,5 @@
 """``sloshsph converge``: one case on a ladder of resolutions, and how each metric
-converges (README, "Converged answers"; docs/method.md §V7).
+converges (README, "Converged answers"; docs/method.md §V11).
 
 The ladder is an ordinary sweep over ``numerics.particles_per_depth`` (members
 ``particles_per_depth-8``, ``-12``, ``-18``), so it runs on dask.distributed like any
