@@ -12,7 +12,7 @@ uncertainty due to discretization in CFD applications", *J. Fluids Eng.* 130 (20
 r21 = h2/h1, r32 = h3/h2, e21 = f2 - f1, e32 = f3 - f2.
 
 * G1, the convergence ratio R = e21/e32: 0 <= R < 1 monotone convergence (the error
-  shrinks with h and keeps its sign), R < 0 oscillatory, R > 1 divergence. Only a
+  shrinks with h and keeps its sign), R < 0 oscillatory, R >= 1 divergence. Only a
   monotone converging triplet has an order to trust; the others get the verdict instead.
 * G2, the observed order p: with a constant ratio r, p = ln(e32/e21)/ln r; in general
   the fixed point of p = |ln|e32/e21| + q(p)|/ln r21, q(p) = ln((r21^p - s)/(r32^p - s)),
@@ -21,7 +21,7 @@ r21 = h2/h1, r32 = h3/h2, e21 = f2 - f1, e32 = f3 - f2.
   f = f_ext + C h^p.
 * G4, the GCI of the finest grid, GCI = Fs |e21/f1|/(r21^p - 1), with the factor of
   safety Fs = 1.25 when p is observed from three grids and 3.0 when it is assumed with two
-  (Roache 1998, §5.6). ``uncertainty`` is the same band in the quantity's unit,
+  (Roache 1998). ``uncertainty`` is the same band in the quantity's unit,
   U = Fs |e21|/(r21^p - 1), so a quantity near zero still gets a band.
 * G5, oscillatory convergence: no order and no extrapolation; the band is
   U = 3 (max f - min f) over the grids (after Eça & Hoekstra, *J. Comput. Phys.* 262 (2014) 104,
