@@ -209,7 +209,7 @@ def _drive(folder: Path, sim, outputs, logger, summary: dict, quiet: bool,
         with stop_signals(stop):
             try:
                 sim.outputs = outputs
-                steady = steady_stop(folder, sim, outputs)
+                steady = steady_stop(sim, outputs)
                 sim.callbacks = [progress, checkpointer] if steady is None else [
                     progress, steady, checkpointer]
                 try:

@@ -27,7 +27,6 @@ records at the same samples as an uninterrupted one and stops at the same step.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 
@@ -117,7 +116,7 @@ class SteadyStop:
         return found
 
 
-def steady_stop(folder: Path, sim, outputs) -> SteadyStop | None:
+def steady_stop(sim, outputs) -> SteadyStop | None:
     """The run's steady-state stop (None unless run.stop_when_steady), listening to its
     probe output and seeded from probes.nc when the run continues a checkpoint."""
     run = sim.cfg.run

@@ -39,7 +39,7 @@ Design choices, and why:
 
 Rooms: ``definition`` (sweep files, members, their names), ``execution`` (dask, reruns,
 progress), ``tables`` (summary.csv / summary.nc), ``rao`` (the response-curve sweep and
-its plots).
+its plots), ``converge`` (the resolution ladder of ``sloshsph converge`` and its table).
 """
 
 from __future__ import annotations
