@@ -424,6 +424,10 @@ def test_rao_sweep_defaults_and_ratio_parsing(tmp_path):
     assert cfg.tank.fill_depth == pytest.approx(0.06) and cfg.motion.amplitude == pytest.approx(0.03)
     assert cfg.numerics.particles_per_depth == RAO_DEFAULTS["numerics.particles_per_depth"]
     assert cfg.run.periods == RAO_DEFAULTS["run.periods"]
+    # members stop once the curve's probe is steady; --set turns it off
+    assert cfg.run.stop_when_steady and cfg.run.steady_probes == (0.05,)
+    assert not rao_sweep(ratios=[1.0], overrides={"run.stop_when_steady": False}
+                         ).members[0].config.run.stop_when_steady
     assert sweep.out == Path("sweeps") / "rao-h0.06-a0.03"
     # --set replaces the defaults; the ratios scale with the tank length
     other = rao_sweep(0.1, 0.02, [1.0], {"run.periods": 3, "tank.length": 2.0})
