@@ -35,7 +35,7 @@ def plot_convergence(name: str, unit: str, result: GridConvergence, png: str | o
     f1, u = f[0], result.uncertainty
     if math.isfinite(u) and math.isfinite(f1):
         ax.axhspan(f1 - u, f1 + u, color="tab:orange", alpha=0.2,
-                   label=f"uncertainty band (Fs = {result.safety_factor:g})")
+                   label=f"finest value ± U (Fs = {result.safety_factor:g})")
     fext, p = result.extrapolated, result.order
     if math.isfinite(fext):
         ax.plot([0.0], [fext], "*", color="tab:red", ms=12, label="Richardson extrapolation")
