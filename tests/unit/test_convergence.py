@@ -1,6 +1,6 @@
 """Grid convergence (analysis/convergence.py, docs/method.md §V11) on manufactured
-sequences f = f0 + C h^p, where the observed order, the extrapolation and the asymptotic
-check have exact answers, for constant and non-constant refinement ratios. Tolerances are
+sequences f = f0 + C h^p, where the observed order and the extrapolation have exact
+answers, for constant and non-constant refinement ratios. Tolerances are
 round-off: the order comes from differences of the values, as small as 4e-6 (C h^2 at 18
 per depth) on values of 0.7, so their relative round-off is up to ~1e-16 x 0.7/4e-6 ~ 2e-11
 (measured: 9e-12 at worst); rel 1e-9 on the order, abs 1e-12 on the extrapolation; oscillating and diverging ladders get their verdicts and
@@ -37,7 +37,6 @@ def test_manufactured_sequences_give_their_order_and_limit(h, p):
     assert g.h == tuple(sorted(h))
     assert g.order == pytest.approx(p, rel=1e-9)
     assert g.extrapolated == pytest.approx(F0, abs=1e-12)
-    assert g.asymptotic_ratio == pytest.approx(1.0, rel=1e-9)
     # the band of G4: 1.25 |f2 - f1|/(r21^p - 1) = 1.25 |f1 - f0| for an exact power law
     assert g.safety_factor == FS_THREE_GRIDS
     assert g.uncertainty == pytest.approx(1.25 * abs(f[0] - F0), rel=1e-9)
@@ -84,6 +83,10 @@ def test_a_diverging_ladder_has_no_order_and_no_band():
 def test_equal_values_and_missing_ones():
     h = [0.01, 0.015, 0.0225]
     assert grid_convergence(h, [0.7, 0.7, 0.7]).verdict == "converged"
+    # the finest pair agrees (peaks per period often do): R = 0 (not -0), an unbounded order
+    g = grid_convergence(h, [0.7, 0.7, 0.6])
+    assert g.verdict == "converging" and math.copysign(1.0, g.ratio) == 1.0 and g.ratio == 0.0
+    assert g.order == math.inf and g.extrapolated == 0.7 and g.uncertainty == 0.0
     g = grid_convergence(h, [0.7, math.nan, 0.6])  # a failed member
     assert g.verdict == "undefined" and math.isnan(g.order) and math.isnan(g.uncertainty)
 

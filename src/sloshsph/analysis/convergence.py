@@ -1,5 +1,5 @@
 """Grid convergence of one measured quantity: the observed order, Richardson extrapolation,
-the grid convergence index (GCI) and a verdict (docs/method.md §V11, G1-G6).
+the grid convergence index (GCI) and a verdict (docs/method.md §V11, G1-G5).
 
 Plain functions of numbers, so the same rule judges a sloshsph ladder
 (``sloshsph converge``), another code's results or a manufactured sequence.
@@ -26,9 +26,11 @@ r21 = h2/h1, r32 = h3/h2, e21 = f2 - f1, e32 = f3 - f2.
 * G5, oscillatory convergence: no order and no extrapolation; the band is
   U = 3 (max f - min f) over the grids (after Eça & Hoekstra, *J. Comput. Phys.* 262 (2014) 104,
   the oscillating case of their least-squares procedure), centred on f1.
-* G6, the asymptotic-range check: GCI32/(r21^p GCI21) in absolute terms,
-  (|e32|/(r32^p - 1))/(r21^p |e21|/(r21^p - 1)), is 1 when the three grids lie on one
-  curve f_ext + C h^p; far from 1, the grids are not yet in the asymptotic range.
+
+Roache's asymptotic-range check, GCI32/(r^p GCI21) ~ 1, is not reported: with p observed
+on the same three grids it holds by construction (it reduces to f1/f2 for the relative
+GCI, to exactly 1 for the absolute band), so it would say nothing. A check needs an
+independent order (the formal one) or a fourth grid.
 
 With more than three grids the three finest are used (the coarser ones are the least
 likely to be in the asymptotic range); every value is kept for the table and the figure.
@@ -71,7 +73,7 @@ def convergence_ratio(f1: float, f2: float, f3: float) -> float:
     e21, e32 = f2 - f1, f3 - f2
     if e32 == 0.0:
         return math.nan
-    return e21 / e32
+    return e21 / e32 + 0.0  # + 0.0: R = 0, not -0, where the finest pair agrees
 
 
 def verdict(f1: float, f2: float, f3: float) -> str:
@@ -136,7 +138,7 @@ def gci(f1: float, f2: float, r21: float, order: float, safety: float) -> tuple[
 
 @dataclass(frozen=True)
 class GridConvergence:
-    """One quantity's convergence on a ladder of grids (G1-G6). Grids finest first."""
+    """One quantity's convergence on a ladder of grids (G1-G5). Grids finest first."""
 
     h: tuple[float, ...]        #: grid spacings (m for dx), ascending
     values: tuple[float, ...]   #: the quantity on each grid, in the order of ``h``
@@ -148,19 +150,17 @@ class GridConvergence:
     uncertainty: float          #: absolute band about values[0] (G4 or G5; NaN if none)
     gci: float                  #: relative GCI of the finest grid (uncertainty/|f1|)
     safety_factor: float        #: the Fs used (NaN without a band)
-    asymptotic_ratio: float     #: G6 (NaN unless three converging grids)
 
     def as_dict(self) -> dict:
         return {"h": list(self.h), "values": list(self.values), "verdict": self.verdict,
                 "ratio": self.ratio, "order": self.order, "order_observed": self.order_observed,
                 "extrapolated": self.extrapolated, "uncertainty": self.uncertainty,
-                "gci": self.gci, "safety_factor": self.safety_factor,
-                "asymptotic_ratio": self.asymptotic_ratio}
+                "gci": self.gci, "safety_factor": self.safety_factor}
 
 
 def grid_convergence(h: Sequence[float], values: Sequence[float],
                      assumed_order: float = 1.0) -> GridConvergence:
-    """G1-G6 for one quantity measured on two or more grids ``h`` (any order, distinct).
+    """G1-G5 for one quantity measured on two or more grids ``h`` (any order, distinct).
 
     Three or more grids: the three finest give R, the verdict and, if converging, the
     observed order, the extrapolation and the GCI with Fs = 1.25; oscillating ones the band
@@ -177,7 +177,7 @@ def grid_convergence(h: Sequence[float], values: Sequence[float],
         raise ValueError(f"grid spacings must be positive and distinct, got {list(h)}")
     nan = math.nan
     none = dict(order=nan, order_observed=False, extrapolated=nan, uncertainty=nan, gci=nan,
-                safety_factor=nan, asymptotic_ratio=nan)
+                safety_factor=nan)
     f1, f2 = fs[0], fs[1]
     r21 = hs[1] / hs[0]
     if len(pairs) == 2:
@@ -187,8 +187,7 @@ def grid_convergence(h: Sequence[float], values: Sequence[float],
         return GridConvergence(hs, fs, "two grids", nan, order=float(assumed_order),
                                order_observed=False,
                                extrapolated=richardson(f1, f2, r21, assumed_order),
-                               uncertainty=band, gci=rel, safety_factor=FS_TWO_GRIDS,
-                               asymptotic_ratio=nan)
+                               uncertainty=band, gci=rel, safety_factor=FS_TWO_GRIDS)
     f3 = fs[2]
     judged = verdict(f1, f2, f3)
     ratio = convergence_ratio(f1, f2, f3) if judged != "undefined" else nan
@@ -212,8 +211,6 @@ def grid_convergence(h: Sequence[float], values: Sequence[float],
     if not math.isfinite(p):
         return GridConvergence(hs, fs, judged, ratio, **none)
     band, rel = gci(f1, f2, r21, p, FS_THREE_GRIDS)
-    r32 = hs[2] / hs[1]
-    asymptotic = (abs(f3 - f2) / (r32 ** p - 1.0)) / (r21 ** p * abs(f2 - f1) / (r21 ** p - 1.0))
     return GridConvergence(hs, fs, judged, ratio, order=p, order_observed=True,
                            extrapolated=richardson(f1, f2, r21, p), uncertainty=band, gci=rel,
-                           safety_factor=FS_THREE_GRIDS, asymptotic_ratio=asymptotic)
+                           safety_factor=FS_THREE_GRIDS)

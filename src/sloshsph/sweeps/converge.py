@@ -177,8 +177,7 @@ def measure_convergence(sweep: Sweep, assumed_order: float = 1.0) -> Convergence
                                "order": g.order, "order_observed": g.order_observed,
                                "extrapolated": g.extrapolated, "uncertainty": g.uncertainty,
                                "gci": g.gci, "ratio_R": g.ratio,
-                               "safety_factor": g.safety_factor,
-                               "asymptotic_ratio": g.asymptotic_ratio}
+                               "safety_factor": g.safety_factor}
         row.update({f"value_ppd{p}": v for p, v in zip(ppd, values)})
         row.update({f"dx_ppd{p}": h for p, h in zip(ppd, dx)})
         rows.append(row)
