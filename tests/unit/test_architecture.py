@@ -106,7 +106,9 @@ ALLOWED = {
     "model": {"physics", "schemes", "integrators", "errors", "constants"},
     "depth": {"physics", "schemes", "model", "errors", "constants"},
     "io": {"config", "errors", "constants", "version"},
-    "driver": {"model", "depth", "schemes", "io", "config", "errors", "constants", "version"},
+    # analysis: the steady-state stop applies the report's own rule (analysis.periods)
+    "driver": {"model", "depth", "schemes", "io", "config", "errors", "constants", "version",
+               "analysis"},
     "analysis": {"io", "constants", "theory", "errors"},
 }
 
