@@ -177,12 +177,28 @@ def cmd_rao(args: argparse.Namespace) -> int:
     ratios = parse_ratios(args.ratios) if args.ratios is not None else None  # None: RAO_RATIOS
     overrides = parse_set_options(args.set)
     sweep = rao_sweep(args.depth_ratio, args.amplitude_ratio, ratios, overrides, out=args.out)
+    if args.ppd is not None:  # issue 12.3: every point at each resolution, with error bars
+        return _rao_resolutions(sweep, args, overrides)
     status, result = _run_sweep(sweep, args)
     if result is not None:
         model = model_label(overrides)
         rao_png = plot_rao(result.rows, result.out / "rao.png", model=model)
         occurrence_png = plot_occurrence(result.rows, result.out / "occurrence.png", model=model)
         print(f"{PROG}: plots {rao_png} and {occurrence_png}")
+    return status
+
+
+def _rao_resolutions(sweep, args: argparse.Namespace, overrides) -> int:
+    """``rao --ppd``: the rao sweep at each resolution; error bars and agreed regimes."""
+    from sloshsph.sweeps.converge import parse_ppd
+    from sloshsph.sweeps.rao import model_label
+    from sloshsph.sweeps.rao_uncertainty import with_resolutions, write_rao_uncertainty
+
+    sweep = with_resolutions(sweep, parse_ppd(args.ppd), overrides)  # ConfigError: exit 2
+    status, result = _run_sweep(sweep, args)
+    if result is not None:
+        files = write_rao_uncertainty(result.rows, result.out, model=model_label(overrides))
+        print(f"{PROG}: table {files['csv']}, plots {files['rao']} and {files['occurrence']}")
     return status
 
 
@@ -270,6 +286,10 @@ def build_parser() -> argparse.ArgumentParser:
     rao_p.add_argument("--scheduler", metavar="ADDRESS", help=scheduler_help)
     rao_p.add_argument("--out", metavar="DIR", help="sweep folder (default: sweeps/rao-h<H/L>-a<A/L>)")
     rao_p.add_argument("--quiet", action="store_true", help="no progress display")
+    rao_p.add_argument("--ppd", metavar="N,N[,N]",
+                       help="run every ratio at these particles per depth too and draw each "
+                            "point with its grid-convergence band (GCI, as in converge); "
+                            "costs about (N/6)^3 a default sweep per value")
     rao_p.set_defaults(func=cmd_rao)
 
     converge_p = commands.add_parser(

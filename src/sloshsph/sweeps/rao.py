@@ -58,6 +58,7 @@ _REGIME_STYLE = {
     "breaking": dict(marker="D", color="tab:red"),
     "unknown": dict(marker="x", color="0.5"),
     "failed": dict(marker="x", color="black"),
+    "undecided": dict(marker="*", color="tab:purple"),  # rao --ppd: regimes differ (rao_uncertainty)
 }
 
 
