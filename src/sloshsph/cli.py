@@ -287,9 +287,9 @@ def build_parser() -> argparse.ArgumentParser:
     rao_p.add_argument("--out", metavar="DIR", help="sweep folder (default: sweeps/rao-h<H/L>-a<A/L>)")
     rao_p.add_argument("--quiet", action="store_true", help="no progress display")
     rao_p.add_argument("--ppd", metavar="N,N[,N]",
-                       help="run every ratio at these particles per depth too and draw each "
-                            "point with its grid-convergence band (GCI, as in converge); "
-                            "costs about (N/6)^3 a default sweep per value")
+                       help="run every ratio at each of these particles per depth (two or "
+                            "three) and draw each point with its GCI band as in converge; "
+                            "each value N costs about (N/6)^3 the default sweep")
     rao_p.set_defaults(func=cmd_rao)
 
     converge_p = commands.add_parser(
