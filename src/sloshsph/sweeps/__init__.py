@@ -39,7 +39,8 @@ Design choices, and why:
 
 Rooms: ``definition`` (sweep files, members, their names), ``execution`` (dask, reruns,
 progress), ``tables`` (summary.csv / summary.nc), ``rao`` (the response-curve sweep and
-its plots), ``converge`` (the resolution ladder of ``sloshsph converge`` and its table).
+its plots), ``rao_uncertainty`` (``rao --ppd``: the curve over resolutions, error bars,
+agreed regimes), ``converge`` (the resolution ladder of ``sloshsph converge`` and its table).
 """
 
 from __future__ import annotations
