@@ -12,7 +12,10 @@ the accuracy-per-cost study, README "Performance") it measures, one thread each:
   period (fraction of a); too few neighbours over-damp gravity waves (Colagrossi et al.
   2013), which is what this row shows;
 * ``free_decay_shallow``: the same at C47's depth ratio (L = 1, H = 0.06, a = 0.1 H, 10
-  per depth), 10 periods: the filling this tool is for;
+  per depth), 10 periods. Not a linear check (not in the default list): at this depth
+  a = 0.1 H has an Ursell number a/H / (kH)^2 = 2.8, the wave steepens into a bore and
+  its zero-crossing period and range are not the first mode's (the Gaussian read -19 %
+  and ranges growing to 1.14 a); a linear amplitude there is below the particle spacing;
 * ``still``: C47's tank at rest, 8 per depth, 20 of C47's periods: max |eta| / dx at the
   probes, the density range and the fraction of particles in MLS set A (the condition
   numbers of §C6: a kernel with fewer neighbours has worse-conditioned moment matrices);
@@ -45,7 +48,8 @@ CANDIDATES = {
     "wend15_C1.5": {"numerics.kernel": "wendland", "numerics.smoothing_ratio": 1.5,
                     "numerics.courant": 1.5},
 }
-CHECKS = ("free_decay", "free_decay_shallow", "still", "linear_sway", "long_bore")
+CHECKS = ("free_decay", "still", "linear_sway", "long_bore")
+EXTRA_CHECKS = ("free_decay_shallow",)
 
 
 def _simulate(case, overrides, t_end, probes_x, interval):
@@ -138,7 +142,7 @@ def check(name, what):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", help="comma-separated candidate names")
-    ap.add_argument("--checks", help="comma-separated checks, of: " + ", ".join(CHECKS))
+    ap.add_argument("--checks", help="comma-separated checks, of: " + ", ".join(CHECKS + EXTRA_CHECKS))
     ap.add_argument("--jobs", type=int, default=2)
     args = ap.parse_args(argv)
     names = args.only.split(",") if args.only else list(CANDIDATES)
