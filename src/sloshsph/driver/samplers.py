@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.netcdf import ParticleWriter, ProbeWriter, SurfaceWriter
+from ..io.records import FLUSH_SECONDS
 from ..io.vtk import VTKSeriesWriter
 from ..io.wall_files import LoadsWriter, PressureWriter
 from .schedule import Schedule
@@ -39,7 +40,7 @@ class ProbeOutput(_SingleFileOutput):
         self.schedule = Schedule(sim.cfg.probes.interval, k=resume or 0)
         self.motion = sim.model.motion
         self.writer = ProbeWriter(folder / "probes.nc", self.x, attrs, resume_records=resume,
-                                  theta=self.motion.rotates)
+                                  theta=self.motion.rotates, flush_seconds=FLUSH_SECONDS)
         self.depth = sim.derived.fill_depth
 
     def sample(self, sim) -> None:
@@ -59,7 +60,8 @@ class SurfaceOutput(_SingleFileOutput):
         n = max(2, int(round(cfg.tank.length / spacing)))
         self.x = np.linspace(0.0, cfg.tank.length, n + 1)
         self.schedule = Schedule(cfg.output.surface_interval, k=resume or 0)
-        self.writer = SurfaceWriter(folder / "surface.nc", self.x, attrs, resume_records=resume)
+        self.writer = SurfaceWriter(folder / "surface.nc", self.x, attrs, resume_records=resume,
+                                    flush_seconds=FLUSH_SECONDS)
         self.depth = sim.derived.fill_depth
 
     def sample(self, sim) -> None:

@@ -46,6 +46,7 @@ class ProbeWriter(RecordWriter):
         compress: bool = True,
         resume_records: int | None = None,
         theta: bool = False,
+        flush_seconds: float = 0.0,
     ) -> None:
         missing = [key for key in self.required_attrs if key not in attrs]
         if missing:
@@ -61,7 +62,8 @@ class ProbeWriter(RecordWriter):
         self._tank_x: list[float] = []
         self.theta = bool(theta)
         self._theta: list[float] = []
-        super().__init__(path, attrs, flush_every, compress, resume_records)
+        super().__init__(path, attrs, flush_every, compress, resume_records,
+                         flush_seconds=flush_seconds)
 
     def _define(self, ds: netCDF4.Dataset) -> None:
         n = self.probe_x.size
@@ -142,12 +144,14 @@ class SurfaceWriter(RecordWriter):
         flush_every: int = DEFAULT_FLUSH_EVERY,
         compress: bool = True,
         resume_records: int | None = None,
+        flush_seconds: float = 0.0,
     ) -> None:
         self.x = np.array(x, dtype=np.float64, copy=True).reshape(-1)
         if self.x.size == 0:
             raise ValueError("SurfaceWriter needs at least one x position")
         self._eta: list[np.ndarray] = []
-        super().__init__(path, attrs, flush_every, compress, resume_records)
+        super().__init__(path, attrs, flush_every, compress, resume_records,
+                         flush_seconds=flush_seconds)
 
     def _define(self, ds: netCDF4.Dataset) -> None:
         n = self.x.size

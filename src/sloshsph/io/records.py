@@ -5,6 +5,14 @@ Design choices, and why:
 * The writers buffer records in memory and write them in blocks of ``flush_every``
   records. Writing every probe sample separately would cost one HDF5 call per variable and
   step; a block of a few hundred is cheap and still bounds what a crash can lose.
+* With ``flush_seconds > 0`` a full block waits until that much wall time has passed since
+  the last flush (the run's outputs use FLUSH_SECONDS). Each flush is fsync'ed (below), tens
+  of milliseconds on a busy disk: a depth-averaged run fills a block of 200 probe records
+  in a fraction of a second, so counting records alone spent a third of its wall time in
+  flushes. A killed run still has every record up to its last flush, which is now at most
+  ``flush_seconds`` of wall time old (or one block, when blocks take longer than that, as
+  in a particle run); a checkpoint flushes everything first, as before. The buffer never
+  holds more than MAX_BLOCKS_BUFFERED blocks, whatever the clock says.
 * Each block is written by opening the file, appending, ``sync()``-ing and closing it again.
   HDF5 locks a file that a process holds open for writing, so a file held open for the
   whole run could not be read by another process (a notebook watching a long run, a killed
@@ -26,6 +34,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import time
 from collections.abc import Mapping
 from datetime import datetime, timezone
 from pathlib import Path
@@ -38,9 +47,17 @@ from ..version import __version__
 from ..errors import OutputError
 from .files import atomic_write, copy_file, fsync_dir, fsync_path, jsonable, unlink_if_file
 
-__all__ = ["DEFAULT_FLUSH_EVERY", "RecordWriter", "float_vector", "same_coordinate"]
+__all__ = ["DEFAULT_FLUSH_EVERY", "FLUSH_SECONDS", "MAX_BLOCKS_BUFFERED", "RecordWriter", "float_vector", "same_coordinate"]
 
 DEFAULT_FLUSH_EVERY = 200
+
+FLUSH_SECONDS = 2.0
+"""Wall seconds a run's probes.nc and surface.nc wait, at least, between two flushes (the
+driver's samplers pass it; a writer's own default is 0: flush every full block)."""
+
+MAX_BLOCKS_BUFFERED = 50
+"""With flush_seconds, a flush after this many blocks even if the time has not passed:
+bounds the memory (surface.nc at 400 cells: 50 x 200 records of ~500 values, 40 MB)."""
 
 
 def _clean_attrs(attrs: Mapping[str, Any]) -> dict[str, Any]:
@@ -129,6 +146,8 @@ class RecordWriter:
 
     ``resume_records=n`` opens an existing file instead of creating one, keeps its first
     n records (a resumed run's checkpoint counted n) and appends after them.
+    ``flush_seconds``: a full block is flushed only once this much wall time has passed
+    since the last flush (module docstring); 0 flushes every full block.
     """
 
     title = "sloshsph output"
@@ -143,11 +162,17 @@ class RecordWriter:
         flush_every: int,
         compress: bool,
         resume_records: int | None = None,
+        *,
+        flush_seconds: float = 0.0,
     ) -> None:
         if int(flush_every) < 1:
             raise ValueError(f"flush_every must be >= 1, got {flush_every!r}")
+        if not (math.isfinite(flush_seconds) and flush_seconds >= 0):
+            raise ValueError(f"flush_seconds must be >= 0, got {flush_seconds!r}")
         self.path = Path(path)
         self.flush_every = int(flush_every)
+        self.flush_seconds = float(flush_seconds)
+        self._last_flush = time.monotonic()
         self._compression = {"zlib": True, "complevel": 1, "shuffle": True} if compress else {}
         self._times: list[float] = []
         self._n_written = 0
@@ -235,7 +260,11 @@ class RecordWriter:
         self._times.append(t)
 
     def _end_record(self) -> None:
-        if len(self._times) >= self.flush_every:
+        n = len(self._times)
+        if n < self.flush_every:
+            return
+        if (self.flush_seconds <= 0.0 or n >= MAX_BLOCKS_BUFFERED * self.flush_every
+                or time.monotonic() - self._last_flush >= self.flush_seconds):
             self.flush()
 
     @property
@@ -275,6 +304,7 @@ class RecordWriter:
         self._n_written = stop
         self._times.clear()
         self._clear_block()
+        self._last_flush = time.monotonic()
 
     def _write(self, ds: netCDF4.Dataset, block: _Block) -> None:
         ds["time"][block.start:block.stop] = block.times
