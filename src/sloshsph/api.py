@@ -12,21 +12,26 @@ from .driver import resume as _resume_run, run as _run
 from .io.runfolder import RUN_LOGGER
 
 
-def run(cfg, out=None, overwrite: bool = False, quiet: bool = False):
+def run(cfg, out=None, overwrite: bool = False, quiet: bool = False, plot: bool = True):
     """Run ``cfg`` into the folder ``out`` (default runs/<name>); returns a RunHandle.
     Raises SimulationError (unstable: the folder says ``failed``), OutputError,
-    RunFolderError or KeyboardInterrupt (interrupted: resume it with ``resume``)."""
+    RunFolderError or KeyboardInterrupt (interrupted: resume it with ``resume``).
+    ``plot=False`` leaves out probes.png: a sweep of depth-averaged members, whose run
+    takes about as long as the picture (README, "Depth-averaged sweeps"), draws its own."""
     handle = _run(cfg, out=out, overwrite=overwrite, quiet=quiet)
-    _plot_probes(handle)
+    if plot:
+        _plot_probes(handle)
     return handle
 
 
-def resume(path, overrides=None, quiet: bool = False):
+def resume(path, overrides=None, quiet: bool = False, plot: bool = True):
     """Continue the run in folder ``path`` from its checkpoint to its end; returns a
     RunHandle. ``overrides`` may change only what does not alter the computed result
-    (``run.threads``, ``[checkpoint]``, ``[watchdog]``); see README, Reliability."""
+    (``run.threads``, ``[checkpoint]``, ``[watchdog]``); see README, Reliability.
+    ``plot`` as for ``run``."""
     handle = _resume_run(path, overrides=overrides, quiet=quiet)
-    _plot_probes(handle)
+    if plot:
+        _plot_probes(handle)
     return handle
 
 

@@ -138,20 +138,25 @@ def _run_member(cfg: Config, folder: str, resume: bool = False) -> dict[str, Any
     its first try left, ``running`` with a checkpoint, and continues from there."""
     from ..errors import ResumeError, RunInUseError
     from ..api import resume as resume_run, run
+    from ..schemes import PARTICLES, family
 
+    # probes.png costs as much as a depth-averaged member's run (~0.6-1.5 s of CPU at 8
+    # periods); the sweep's own rao.png shows those members, so it is left out for them
+    plot = family(cfg.numerics.scheme) == PARTICLES
     try:
         path = Path(folder)
         if not resume:
             resume = _can_resume(path, cfg, _previous_state(path, cfg))
         if resume:
             try:
-                resume_run(folder, overrides={"run.threads": cfg.run.threads}, quiet=True)
+                resume_run(folder, overrides={"run.threads": cfg.run.threads}, quiet=True,
+                           plot=plot)
                 return {"status": "completed", "error": "", "resumed": True}
             except RunInUseError:
                 raise
             except ResumeError as exc:  # e.g. no readable checkpoint: start over
                 _log.warning("cannot resume %s (%s); running it afresh", folder, exc)
-        run(cfg, folder, overwrite=True, quiet=True)
+        run(cfg, folder, overwrite=True, quiet=True, plot=plot)
     except Exception as exc:
         return {"status": "failed", "error": error_text(exc)}
     return {"status": "completed", "error": ""}

@@ -57,8 +57,9 @@ _REGIME_STYLE = {
 }
 
 
-def parse_ratios(text: str) -> list[float]:
-    """``"0.8:1.8:11"`` (start:stop:count, both ends included) or ``"0.8,0.9,1.2"``."""
+def parse_ratios(text: str, key: str = "--ratios") -> list[float]:
+    """``"0.8:1.8:11"`` (start:stop:count, both ends included) or ``"0.8,0.9,1.2"``;
+    ``key`` names the option in the error (``--depth-ratios`` parses the same way)."""
     text = text.strip()
     try:
         if ":" in text:
@@ -73,9 +74,9 @@ def parse_ratios(text: str) -> list[float]:
             values = np.array([float(v) for v in text.split(",") if v.strip()])
     except ValueError:
         raise ConfigError(f"expected START:STOP:COUNT (e.g. {RAO_RATIOS}) or a comma-separated "
-                          f"list, got {text!r}", key="--ratios") from None
+                          f"list, got {text!r}", key=key) from None
     if values.size == 0 or not np.all(np.isfinite(values)) or np.any(values <= 0):
-        raise ConfigError(f"needs positive values, got {text!r}", key="--ratios")
+        raise ConfigError(f"needs positive values, got {text!r}", key=key)
     # rounded so that folder names read frequency_ratio-0.9, not 0.9000000000000001
     return [round(float(v), 10) for v in values]
 
@@ -210,7 +211,7 @@ def plot_rao(rows: Sequence[Mapping[str, Any]], png: str | os.PathLike,
 
 
 def plot_occurrence(rows: Sequence[Mapping[str, Any]], png: str | os.PathLike,
-                    model: str = "SPH") -> Path:
+                    model: str = "SPH", marker_size: float = 8.0) -> Path:
     """The (H/L, omega/omega1) plane: theory's bore band and each member's regime.
 
     The band is ``theory.bore_band`` for each A/L in the rows: shaded, the band shifted by
@@ -251,7 +252,7 @@ def plot_occurrence(rows: Sequence[Mapping[str, Any]], png: str | os.PathLike,
         regime = _regime(row)
         label = None if regime in seen else f"{model}: {regime}"
         seen.add(regime)
-        ax.plot([h_l], [r], ls="none", ms=8, label=label, **_REGIME_STYLE[regime])
+        ax.plot([h_l], [r], ls="none", ms=marker_size, label=label, **_REGIME_STYLE[regime])
     finite_freq = [f for f in freq if math.isfinite(f)] + band_edges + [0.8, 1.8]
     ax.set_xlim(0.0, h_max)
     ax.set_ylim(min(finite_freq) - 0.05, max(finite_freq) + 0.05)
