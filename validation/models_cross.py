@@ -74,11 +74,14 @@ def depth_curve(scheme: str, ratios: str) -> list[dict]:
 def case_run(case: str, scheme: str, periods: float, folder: Path | None = None):
     """A run of ``case`` with ``scheme`` (SPH: csph at 6 per depth, one thread), reused
     when its folder holds a completed run of the same length."""
-    folder = folder or OUT / f"{case}-{scheme}"
+    if folder is not None:  # a given SPH run: used as far as it got
+        return open_run(folder)
+    folder = OUT / f"{case}-{scheme}"
     if (folder / "summary.json").is_file():
         handle = open_run(folder)
-        if handle.summary.get("status") in ("completed", "running", "interrupted"):
-            return handle  # a given SPH run: used as far as it got
+        if (handle.summary.get("status") == "completed"
+                and sloshsph.load_config(folder).run.periods == periods):
+            return handle
     overrides = {"run.periods": periods, "output.snapshot_interval": 0.0}
     if scheme == "sph":
         overrides.update({"numerics.particles_per_depth": 6, "run.threads": 1})
@@ -209,8 +212,8 @@ def main() -> None:
     for case in ("C48", "C54"):
         folder = Path(given[case]) if case in given else None
         sph_run = case_run(case, "sph", args.sph_periods, folder)
-        periods = math.floor(float(sph_run.probes.time.values[-1] /
-                                   sph_run.probes.attrs["period"]) + 1e-6)
+        # the periods the SPH run covers (its last sample is one interval short of the end)
+        periods = round(float(sph_run.probes.time.values[-1] / sph_run.probes.attrs["period"]))
         runs = {"SPH": sph_run, **{s: case_run(case, s, periods) for s in SCHEMES}}
         plot_case(case, runs, periods)
         numbers["cases"][case] = {name: case_numbers(h) for name, h in runs.items()}
