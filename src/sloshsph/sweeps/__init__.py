@@ -39,7 +39,11 @@ Design choices, and why:
 
 Rooms: ``definition`` (sweep files, members, their names), ``execution`` (dask, reruns,
 progress), ``tables`` (summary.csv / summary.nc), ``rao`` (the response-curve sweep and
-its plots).
+its plots), ``rao_grid`` (``rao --depth-ratios``: the occurrence diagram over a grid of
+depths and frequencies).
+
+Members of a depth-averaged scheme ("swe", "sgn") leave out probes.png: it cost as much
+CPU as their run (README, "Depth-averaged sweeps"); particle members keep it.
 """
 
 from __future__ import annotations
