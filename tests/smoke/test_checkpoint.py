@@ -55,11 +55,15 @@ def one_thread():
 def _kill_itself_at(t_kill: float, cfg_overrides: dict, out, case: str = "C47") -> int:
     """Run in a subprocess that SIGKILLs itself at the start of the first step from
     t >= t_kill: no handler, no finally, no flush runs (a kill at a step boundary, which the
-    test can place; the writers' own kill safety is tested in test_output.py)."""
+    test can place; the writers' own kill safety is tested in test_output.py). The run's
+    writers flush every full block, not at most every 2 s of wall time (FLUSH_SECONDS),
+    so that records past the checkpoint reach the files and the resume must cut them."""
     code = textwrap.dedent(f"""
         import os, signal
         import sloshsph
+        import sloshsph.driver.samplers
         from sloshsph.model import Model
+        sloshsph.driver.samplers.FLUSH_SECONDS = 0.0
         step = Model.step
         def killing_step(self, t_limit):
             if self.t >= {t_kill!r}:
