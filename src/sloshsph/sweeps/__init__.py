@@ -36,14 +36,14 @@ Design choices, and why:
   ``classify_regime``), so skipped and freshly run members are measured the same way, and
   with the definitions of ``sloshsph report`` (the mean maximum of a member equals the
   ``mean_max_m`` of its metrics.json).
+* **Depth-averaged members leave out probes.png** ("swe", "sgn"): it cost as much CPU
+  as their run (README, "Depth-averaged sweeps"); particle members keep it. The
+  occurrence diagram over a grid of depths and frequencies is ``rao_grid``
+  (``sloshsph rao --depth-ratios``).
 
 Rooms: ``definition`` (sweep files, members, their names), ``execution`` (dask, reruns,
 progress), ``tables`` (summary.csv / summary.nc), ``rao`` (the response-curve sweep and
-its plots), ``rao_grid`` (``rao --depth-ratios``: the occurrence diagram over a grid of
-depths and frequencies).
-
-Members of a depth-averaged scheme ("swe", "sgn") leave out probes.png: it cost as much
-CPU as their run (README, "Depth-averaged sweeps"); particle members keep it.
+its plots).
 """
 
 from __future__ import annotations
