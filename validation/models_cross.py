@@ -60,12 +60,21 @@ def read_sph_curve() -> list[dict]:
             for row in csv.DictReader(lines)]
 
 
+def _fixed_length() -> list[str]:
+    """``--set run.stop_when_steady=false`` where the configuration has that key: the SPH
+    curve ran its 8 periods in full, so the models do too."""
+    from sloshsph.config.schema import RunConfig
+
+    return (["--set", "run.stop_when_steady=false"]
+            if "stop_when_steady" in RunConfig.model_fields else [])
+
+
 def depth_curve(scheme: str, ratios: str) -> list[dict]:
     """``sloshsph rao`` for the scheme (members already completed are skipped)."""
     n = ratios.split(":")[-1]
     out = OUT / f"rao-{scheme}-{n}"
     status = cli(["rao", "--quiet", "--out", str(out), "--ratios", ratios,
-                  "--set", f'numerics.scheme="{scheme}"'])
+                  "--set", f'numerics.scheme="{scheme}"', *_fixed_length()])
     if status != 0:
         raise SystemExit(f"sloshsph rao ({scheme}, {ratios}) exited {status}")
     return read_summary_csv(out / "summary.csv")
