@@ -169,35 +169,43 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return _run_sweep(sweep, args, only=only or None)[0]
 
 
-def cmd_rao(args: argparse.Namespace) -> int:
-    from sloshsph.sweeps.rao import (model_label, parse_ratios, plot_occurrence, plot_rao,
-                                     rao_sweep)
+def _rao_grid(args: argparse.Namespace) -> int:
+    """``rao --depth-ratios``: one sweep over fill depth x frequency ratio (sweeps.rao_grid)."""
+    from sloshsph.sweeps.rao import model_label, parse_ratios, plot_occurrence
     from sloshsph.sweeps.rao_grid import grid_marker_size, plot_rao_grid, rao_grid_sweep
 
+    if getattr(args, "ppd", None) is not None:
+        _error("--ppd (error bars from several resolutions) is not available with "
+               "--depth-ratios; run the grid at one resolution")
+        return 2
+    depths = parse_ratios(args.depth_ratios, key="--depth-ratios")
     ratios = parse_ratios(args.ratios) if args.ratios is not None else None  # None: RAO_RATIOS
     overrides = parse_set_options(args.set)
-    if args.depth_ratios is not None:
-        if args.depth_ratio is not None:
-            _error("--depth-ratio (one depth) and --depth-ratios (a grid) are alternatives; "
-                   "give one")
-            return 2
-        depths = parse_ratios(args.depth_ratios, key="--depth-ratios")
-        sweep = rao_grid_sweep(depths, args.amplitude_ratio, ratios, overrides, out=args.out)
-    else:
-        depth = args.depth_ratio if args.depth_ratio is not None else 0.06
-        sweep = rao_sweep(depth, args.amplitude_ratio, ratios, overrides, out=args.out)
+    sweep = rao_grid_sweep(depths, args.amplitude_ratio, ratios, overrides, out=args.out)
     status, result = _run_sweep(sweep, args)
     if result is not None:
         model = model_label(overrides)
-        if args.depth_ratios is not None:
-            rao_png = plot_rao_grid(result.rows, result.out / "rao.png", model=model)
-            occurrence_png = plot_occurrence(result.rows, result.out / "occurrence.png",
-                                             model=model,
-                                             marker_size=grid_marker_size(result.rows))
-        else:
-            rao_png = plot_rao(result.rows, result.out / "rao.png", model=model)
-            occurrence_png = plot_occurrence(result.rows, result.out / "occurrence.png",
-                                             model=model)
+        rao_png = plot_rao_grid(result.rows, result.out / "rao.png", model=model)
+        occurrence_png = plot_occurrence(result.rows, result.out / "occurrence.png", model=model,
+                                         marker_size=grid_marker_size(result.rows))
+        print(f"{PROG}: plots {rao_png} and {occurrence_png}")
+    return status
+
+
+def cmd_rao(args: argparse.Namespace) -> int:
+    if args.depth_ratios is not None:  # a grid of depths: the occurrence diagram
+        return _rao_grid(args)
+    from sloshsph.sweeps.rao import (model_label, parse_ratios, plot_occurrence, plot_rao,
+                                     rao_sweep)
+
+    ratios = parse_ratios(args.ratios) if args.ratios is not None else None  # None: RAO_RATIOS
+    overrides = parse_set_options(args.set)
+    sweep = rao_sweep(args.depth_ratio, args.amplitude_ratio, ratios, overrides, out=args.out)
+    status, result = _run_sweep(sweep, args)
+    if result is not None:
+        model = model_label(overrides)
+        rao_png = plot_rao(result.rows, result.out / "rao.png", model=model)
+        occurrence_png = plot_occurrence(result.rows, result.out / "occurrence.png", model=model)
         print(f"{PROG}: plots {rao_png} and {occurrence_png}")
     return status
 
@@ -264,11 +272,12 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_p.set_defaults(func=cmd_sweep)
 
     rao_p = commands.add_parser("rao", help="sweep omega/omega1 on the C47 tank; plot rao.png and occurrence.png")
-    rao_p.add_argument("--depth-ratio", type=float, default=None, metavar="H/L", help="fill depth over tank length (default 0.06)")
-    rao_p.add_argument("--depth-ratios", metavar="START:STOP:N|LIST",
-                       help="a grid instead: these H/L values times the --ratios, one sweep "
-                            "(members fill_depth-<H>_frequency_ratio-<r>); occurrence.png "
-                            "shows every point, rao.png the curve at each depth")
+    depth_p = rao_p.add_mutually_exclusive_group()
+    depth_p.add_argument("--depth-ratio", type=float, default=0.06, metavar="H/L", help="fill depth over tank length (default 0.06)")
+    depth_p.add_argument("--depth-ratios", metavar="START:STOP:N|LIST",
+                         help="a grid instead: these H/L values times the --ratios, one sweep "
+                              "(members fill_depth-<H>_frequency_ratio-<r>); occurrence.png "
+                              "shows every point, rao.png the curve at each depth")
     rao_p.add_argument("--amplitude-ratio", type=float, default=0.03, metavar="A/L", help="sway amplitude over tank length (default 0.03)")
     rao_p.add_argument("--ratios", metavar="START:STOP:N|LIST",
                        help="omega/omega1 values, START:STOP:COUNT or comma-separated (default 0.8:1.8:11)")

@@ -50,7 +50,7 @@ def test_cli_refuses_bad_grids_without_running(capsys):
     assert main(["rao", "--depth-ratios", "0.03:0.1", "--quiet"]) == 2
     assert "--depth-ratios" in capsys.readouterr().err
     assert main(["rao", "--depth-ratios", "0.03,0.06", "--depth-ratio", "0.06", "--quiet"]) == 2
-    assert "alternatives" in capsys.readouterr().err
+    assert "not allowed with" in capsys.readouterr().err  # argparse: alternatives
 
 
 def _rows():
