@@ -28,9 +28,12 @@ def test_collapsing_time_step_is_reported():
 # ------------------------------------------------------------ the [watchdog] limits
 
 
-def _sim(**watchdog):
+def _sim(contact=True, **watchdog):
+    # contact=False: without the wall contact M11b, so that a particle driven into a wall
+    # does cross it and the safety net and the watchdog have something to act on
+    extra = {} if contact else {"numerics.wall_contact": 0.0}
     return Simulation.from_config(load_config("still", overrides={
-        **OV, **{f"watchdog.{k}": v for k, v in watchdog.items()}}))
+        **OV, **extra, **{f"watchdog.{k}": v for k, v in watchdog.items()}}))
 
 
 def _fails(sim, cause):
@@ -81,11 +84,22 @@ def test_default_speed_limit_leaves_fast_runs_alone():
 
 
 def test_wall_crossings_above_the_fraction_are_reported():
-    sim = _sim(reflected_fraction=1e-6)  # any crossing counts
+    sim = _sim(contact=False, reflected_fraction=1e-6)  # any crossing counts
     sim.state.x[0] = 1e-9  # the corner particle, moving into the left wall
     sim.state.u[0] = -1.0
     e = _fails(sim, "reflected")
     assert e.particle == 0 and "crossed a wall" in str(e)
+
+
+def test_the_wall_contact_keeps_that_particle_inside():
+    # the same particle with the default contact (M11b, at every stage): held at the wall
+    sim = _sim(reflected_fraction=1e-6)
+    sim.state.x[0] = 1e-9
+    sim.state.u[0] = -1.0
+    for _ in range(3):
+        sim.step(1.0)
+    assert sim.diagnostics.reflected == 0
+    assert sim.state.x[0] >= 0.0 and sim.state.u[0] >= 0.0
 
 
 def test_particle_outside_after_the_safety_net_is_reported(monkeypatch):
@@ -94,7 +108,7 @@ def test_particle_outside_after_the_safety_net_is_reported(monkeypatch):
     import sloshsph.model.model as model
 
     monkeypatch.setattr(model, "reflect_into_tank", lambda x, y, u, v, length, height: 0)
-    sim = _sim()
+    sim = _sim(contact=False)
     sim.state.x[0] = 1e-9
     sim.state.u[0] = -1.0
     e = _fails(sim, "outside")
