@@ -6,10 +6,16 @@ validity); sizes are chosen so each run takes well under a minute on 2 cores.
 
 from __future__ import annotations
 
-import numpy as np
+import os
+import signal
 
+import numpy as np
+import pytest
+
+import sloshsph
 from sloshsph.config import load_config
 from sloshsph.driver import Schedule, Simulation
+from sloshsph.model import Model
 
 
 class Recorder:
@@ -49,3 +55,22 @@ def zero_crossing_period(t, signal):
     if tc.size < 2:
         raise AssertionError("fewer than two upward zero crossings")
     return float(np.mean(np.diff(tc))), tc
+
+
+def interrupted_run(cfg, out, t_stop):
+    """Run ``cfg`` into ``out``, sending this process SIGINT at the first step from
+    t >= t_stop: the run stops at that step's end with a checkpoint (README, Reliability)."""
+    step = Model.step
+
+    def stepping(self, t_limit):
+        if self.t >= t_stop and not getattr(self, "_signalled", False):
+            self._signalled = True
+            os.kill(os.getpid(), signal.SIGINT)
+        step(self, t_limit)
+
+    Model.step = stepping
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            sloshsph.run(cfg, out=out, quiet=True)
+    finally:
+        Model.step = step

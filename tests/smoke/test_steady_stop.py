@@ -11,8 +11,6 @@ is tested here is the mechanism, the rule itself is tested in tests/unit/test_st
 
 from __future__ import annotations
 
-import os
-import signal
 
 import numba
 import numpy as np
@@ -22,7 +20,7 @@ import sloshsph
 from sloshsph.analysis import probe_mean_maximum
 from sloshsph.cli import main
 from sloshsph.errors import ConfigError
-from sloshsph.model import Model
+from simruns import interrupted_run
 
 STEADY = {
     "numerics.particles_per_depth": 4,
@@ -80,20 +78,7 @@ def test_an_interrupted_steady_run_resumes_to_the_same_stop(stopped, tmp_path, o
     cfg, ref = stopped
     out = tmp_path / "interrupted"
     t_stop = 0.6 * ref.summary["stopped_steady"]["t"]
-    step = Model.step
-
-    def stepping(self, t_limit):  # SIGINT at the first step from t_stop (README, Reliability)
-        if self.t >= t_stop and not getattr(self, "_signalled", False):
-            self._signalled = True
-            os.kill(os.getpid(), signal.SIGINT)
-        step(self, t_limit)
-
-    Model.step = stepping
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            sloshsph.run(cfg, out=out, quiet=True)
-    finally:
-        Model.step = step
+    interrupted_run(cfg, out, t_stop)  # SIGINT at the first step from t_stop
     assert sloshsph.open_run(out).status == "interrupted"
     assert main(["run", "--resume", str(out), "--quiet"]) == 0
     again = sloshsph.open_run(out)

@@ -8,8 +8,6 @@ one thread. Measured times on the 2-core machine: about 4, 4, 6 and 6 s.
 """
 
 import math
-import os
-import signal
 
 import numba
 import numpy as np
@@ -18,7 +16,7 @@ import pytest
 import sloshsph
 from sloshsph.cli import main
 from sloshsph.config import load_config
-from sloshsph.model import Model
+from simruns import interrupted_run
 
 pytestmark = pytest.mark.slow
 
@@ -163,25 +161,6 @@ def test_a_slow_roll_is_quasi_static(tmp_path, one_thread):
     assert np.all(p.tank_x.values == 0.0)  # the pivot stays put
 
 
-def _interrupted_at(t_stop, cfg, out):
-    """Run ``cfg`` into ``out``, sending this process SIGINT at the first step from
-    t >= t_stop: the run stops at that step's end with a checkpoint (README, Reliability)."""
-    step = Model.step
-
-    def stepping(self, t_limit):
-        if self.t >= t_stop and not getattr(self, "_signalled", False):
-            self._signalled = True
-            os.kill(os.getpid(), signal.SIGINT)
-        step(self, t_limit)
-
-    Model.step = stepping
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            sloshsph.run(cfg, out=out, quiet=True)
-    finally:
-        Model.step = step
-
-
 @pytest.mark.parametrize("kind", ["roll", "table"])
 def test_a_resumed_rotating_run_continues_exactly(tmp_path, one_thread, kind):
     over = {**BASE, "run.duration": 0.4, "probes.x": [0.05, 0.45], "probes.interval": 0.005,
@@ -198,7 +177,7 @@ def test_a_resumed_rotating_run_continues_exactly(tmp_path, one_thread, kind):
     cfg = load_config("C47", over)
     ref = sloshsph.run(cfg, out=tmp_path / "ref", quiet=True)
     out = tmp_path / "stopped"
-    _interrupted_at(0.2, cfg, out)
+    interrupted_run(cfg, out, 0.2)
     assert sloshsph.open_run(out).status == "interrupted"
     assert main(["run", "--resume", str(out), "--quiet"]) == 0
     again = sloshsph.open_run(out)
