@@ -92,8 +92,9 @@ def test_wall_crossings_above_the_fraction_are_reported():
 
 
 def test_the_wall_contact_keeps_that_particle_inside():
-    # the same particle with the default contact (M11b, at every stage): held at the wall
-    sim = _sim(reflected_fraction=1e-6)
+    # the same particle with the contact held at every stage (M11b): kept at the wall
+    sim = Simulation.from_config(load_config("still", overrides={
+        **OV, "numerics.wall_contact_stages": True, "watchdog.reflected_fraction": 1e-6}))
     sim.state.x[0] = 1e-9
     sim.state.u[0] = -1.0
     for _ in range(3):

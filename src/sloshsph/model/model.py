@@ -91,7 +91,9 @@ class Model:
         self.previous = (self.t, self.steps, self.state.arrays())
         self._fresh_neighbourhood = False
         self._wall_nodes = None
-        self._contact = cfg.numerics.wall_contact * d.dx  # d_c of M11b (m)
+        # d_c of M11b (m) where the contact also holds at every stage (wall_contact_stages)
+        self._contact = (cfg.numerics.wall_contact * d.dx
+                         if cfg.numerics.wall_contact_stages else 0.0)
 
     # -- one step ------------------------------------------------------------------------
     def rates(self, t, st):
