@@ -34,6 +34,7 @@ from ..io.runhandle import open_run
 from ..report.convergence import plot_convergence
 from .definition import Sweep, make_sweep
 from .execution import SweepResult, run_sweep
+from .tables import _csv_cell
 
 __all__ = ["CONVERGE_PPD", "CONVERGENCE_CSV", "CONVERGENCE_JSON", "ConvergenceResult",
            "converge", "converge_sweep", "measure_convergence", "parse_ppd"]
@@ -205,14 +206,6 @@ def measure_convergence(sweep: Sweep, assumed_order: float = 1.0) -> Convergence
     return result
 
 
-def _cell(value: Any) -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return ""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return repr(value) if isinstance(value, float) else str(value)
-
-
 def _write_csv(path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
     columns: list[str] = []
     for row in rows:
@@ -223,6 +216,6 @@ def _write_csv(path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
             writer = csv.writer(f)
             writer.writerow(columns)
             for row in rows:
-                writer.writerow([_cell(row.get(c)) for c in columns])
+                writer.writerow([_csv_cell(row.get(c)) for c in columns])
 
     atomic_write(path, fill)
