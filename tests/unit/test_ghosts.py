@@ -216,7 +216,7 @@ def test_hold_at_walls_makes_the_stage_rates_unilateral():
     du = np.array([-3.0, 2.0, 0.5, -1.0, -4.0, -5.0, 1.0])
     dv = np.array([1.0, 1.0, 9.0, -2.0, 0.3, 0.1, -1.0])
     u0, v0, du0, dv0 = u.copy(), v.copy(), du.copy(), dv.copy()
-    rx, ry = hold_at_walls(x, y, u, v, du, dv, L, HT, c)
+    rx, ry = hold_at_walls(x, y, u, v, du, dv, L, HT, c, np.zeros(x.size), np.full(x.size, -np.inf))
     assert np.array_equal(u, u0) and np.array_equal(v, v0)
     assert (rx[0], du[0]) == (0.0, 0.0)             # left wall, moving in, pushed in
     assert (ry[0], dv[0]) == (v0[0], dv0[0])        # ... its tangential rates kept
@@ -233,8 +233,24 @@ def test_hold_at_walls_returns_the_state_arrays_when_nothing_touches():
     # the common case costs no copy: every particle farther than `contact` from the walls
     x, y = np.array([0.3, 0.6]), np.array([0.1, 0.2])
     u, v = np.array([0.1, -0.2]), np.array([0.3, 0.0])
-    rx, ry = hold_at_walls(x, y, u, v, np.zeros(2), np.zeros(2), L, HT, 0.01)
+    rx, ry = hold_at_walls(x, y, u, v, np.zeros(2), np.zeros(2), L, HT, 0.01,
+                           np.zeros(2), np.full(2, -np.inf))
     assert rx is u and ry is v
+
+
+def test_hold_at_walls_in_tension_only_leaves_compressed_particles_alone():
+    # "tension": a touching particle is held only when ln J exceeds its limit (density
+    # below rho0); one in compression keeps its rates (its images push it off the wall)
+    x = np.array([0.003, 0.003])
+    y = np.array([0.2, 0.3])
+    u = np.array([-0.5, -0.5])
+    v = np.zeros(2)
+    du = np.array([-3.0, -3.0])
+    dv = np.zeros(2)
+    logj = np.array([0.01, -0.01])        # expanded (tension), compressed
+    rx, ry = hold_at_walls(x, y, u, v, du, dv, L, HT, 0.01, logj, np.zeros(2))
+    assert (rx[0], du[0]) == (0.0, 0.0)
+    assert (rx[1], du[1]) == (-0.5, -3.0)
 
 
 # ------------------------------------------------- hydrostatic balance through CSPH.rates
@@ -271,3 +287,4 @@ def test_still_water_hydrostatic_balance():
     # by left-right symmetry of lattice and ghosts, horizontal forces cancel to round-off
     assert np.abs(du).max() < 1e-10 * g
     assert np.all(dl == 0.0)
+

@@ -237,9 +237,18 @@ class NumericsConfig(_Section):
     wall_contact: float = Field(
         0.25, ge=0, le=0.5, description="1, free-slip contact: a particle closer to a wall than this many dx loses its velocity into the wall at the end of a step (docs/method.md M11b; 0 = off, the safety net alone)"
     )
-    wall_contact_stages: bool = Field(
-        False, description="also hold the contact at every integrator stage: no position rate or acceleration into a wall for a particle within wall_contact (docs/method.md M11b); removes the lid-corner crossings of Ccc and spheric10 but makes C47's bore depend on the time step (README, Long forced runs), hence off"
+    wall_contact_stages: Literal["none", "tension", "all"] = Field(
+        "none", description='also hold the contact at every integrator stage (no position rate or acceleration into a wall within wall_contact, docs/method.md M11b): "tension" for particles below rho0 only (their images attract them), "all" for every touching particle (removes the lid-corner crossings of Ccc and spheric10 but makes C47\'s bore depend on the time step), "none" (README, Long forced runs); true/false read as "all"/"none"'
     )
+
+    @field_validator("wall_contact_stages", mode="before")
+    @classmethod
+    def _stages_from_bool(cls, value):
+        # the key was a switch before it had a tension-only form
+        if isinstance(value, bool):
+            return "all" if value else "none"
+        return value
+
     filter_condition_max: float = Field(
         20.0, ge=1, description="1, the density filter (mls) and the delta gradient use MLS up to this condition number, Shepard/no correction beyond (the surface layer has about 6)"
     )

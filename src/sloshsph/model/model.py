@@ -93,7 +93,13 @@ class Model:
         self._wall_nodes = None
         # d_c of M11b (m) where the contact also holds at every stage (wall_contact_stages)
         self._contact = (cfg.numerics.wall_contact * d.dx
-                         if cfg.numerics.wall_contact_stages else 0.0)
+                         if cfg.numerics.wall_contact_stages != "none" else 0.0)
+        # ln J beyond which a touching particle is held: its density below rho0 (M1)
+        # for "tension", every touching particle for "all"
+        s = self.state
+        self._logj_hold = (np.log(s.mass / (s.dv0 * cfg.fluid.density))
+                           if cfg.numerics.wall_contact_stages == "tension"
+                           else np.full(s.n, -np.inf))
 
     # -- one step ------------------------------------------------------------------------
     def rates(self, t, st):
@@ -103,7 +109,8 @@ class Model:
         if self._contact > 0.0:
             # M11b at every stage: no rate into a wall for a particle touching it
             t_ = self.cfg.tank
-            u, v = hold_at_walls(x, y, u, v, du, dv, t_.length, t_.height, self._contact)
+            u, v = hold_at_walls(x, y, u, v, du, dv, t_.length, t_.height, self._contact,
+                                 lj, self._logj_hold)
         return u, v, du, dv, dl
 
     def step(self, t_limit: float) -> None:

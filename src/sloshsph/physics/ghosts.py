@@ -191,21 +191,27 @@ def stop_at_walls(x, y, u, v, length, height, contact):
 
 
 @nb.njit(cache=True)
-def hold_at_walls(x, y, u, v, du, dv, length, height, contact):
+def hold_at_walls(x, y, u, v, du, dv, length, height, contact, logj, logj_hold):
     """M11b at every stage of a step: the rates of a particle closer than ``contact`` to a
     wall, made unilateral. Returns (dx/dt, dy/dt) with the velocity component into the
     wall removed, and removes in place from (du, dv) the acceleration component into the
-    wall of a particle not moving away from it. ``u``, ``v`` are not changed (they may be
-    the state's own arrays); the returned ones are copies only where something is held.
+    wall of a particle not moving away from it. Only particles with ``logj > logj_hold``
+    are held: ln J above ln(m/(dV0 rho_hold)) is a density below rho_hold (M1), so
+    ``logj_hold`` of the density rho0 holds the particles in tension alone, and -inf every
+    touching particle. ``u``, ``v`` are not changed (they may be the state's own arrays);
+    the returned ones are copies only where something is held.
 
     Why: M11b at the end of a step stops a particle's velocity, but within the step the
     stages still see the full acceleration; a particle resting in contact and in tension
     (p < 0: its images attract it) is carried across the wall by (1/2) a dt^2 before the
     end-of-step stop can act (the lid corners of Ccc and spheric10, README "Long forced
-    runs")."""
+    runs"). A particle in compression is pushed off the wall by its images and needs no
+    hold; holding it too strips gravity from a bore's bottom row (the "all" form)."""
     held_u = False
     held_v = False
     for i in range(x.size):
+        if logj[i] <= logj_hold[i]:
+            continue
         if _touching(x[i], u[i], length, contact):
             held_u = True
         if _touching(y[i], v[i], height, contact):
@@ -213,6 +219,8 @@ def hold_at_walls(x, y, u, v, du, dv, length, height, contact):
     rx = u.copy() if held_u else u
     ry = v.copy() if held_v else v
     for i in range(x.size):
+        if logj[i] <= logj_hold[i]:
+            continue
         if held_u and _touching(x[i], u[i], length, contact):
             if _into(x[i], rx[i], length):
                 rx[i] = 0.0
