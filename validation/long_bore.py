@@ -78,6 +78,44 @@ class CrossingLog:
                                     p=float(pressure_from_density(rho, rho0, sim.derived.c0))))
 
 
+class BulkLog:
+    """Callback: at each period end, how far the particle set's geometry has drifted from
+    its volumes. ``area``: the area under the free surface (surface heights on a grid of
+    2 dx) over the particles' volume sum(m/rho), 1 at the start; ``shepard``: the mean
+    particle concentration sum_j W_ij dV_j of the particles more than 2 h below the top
+    particle of their column (1 on the start lattice). Above 1 the particles sit closer
+    than their volumes say (the set compacts, the level drops); below 1 it bulks."""
+
+    def __init__(self, period: float):
+        self.period = period
+        self.next = 0
+        self.rows: list[dict] = []
+
+    def __call__(self, sim) -> None:
+        if sim.t + 1e-9 < self.next * self.period:
+            return
+        self.next += 1
+        self.rows.append(dict(t=float(sim.t), **geometry_drift(sim)))
+
+
+def geometry_drift(sim) -> dict:
+    """BulkLog's two numbers for the simulation's current state."""
+    from sloshsph.schemes.csph import build_csph
+
+    s, d, cfg = sim.state, sim.derived, sim.cfg
+    volume = float((s.dv0 * np.exp(s.logj)).sum())
+    xs = np.arange(d.dx, cfg.tank.length - 0.5 * d.dx, 2.0 * d.dx)
+    area = float(np.mean(sim.model.surface_heights(xs)) * cfg.tank.length)
+    scheme = build_csph(cfg, d, s)
+    scheme.rates(s.x, s.y, s.u, s.v, s.logj, (0.0, -cfg.fluid.gravity))
+    cols = np.floor(s.x / (2.0 * d.dx)).astype(int)
+    top = np.full(cols.max() + 1, -np.inf)
+    np.maximum.at(top, cols, s.y)
+    deep = s.y < top[cols] - 2.0 * d.h
+    return dict(area=area / volume,
+                shepard=float(scheme.shep[deep].mean()) if deep.any() else float("nan"))
+
+
 def per_period(t, eta, period):
     """(maxima, phases) per window [(k + 1/4) T, (k + 5/4) T)."""
     t, eta = np.asarray(t), np.asarray(eta)
@@ -117,19 +155,35 @@ def from_run(path, probe) -> dict:
     eta = ds["eta"].values[k]
     maxima, phases = per_period(t, eta, period)
     summ = h.summary
+    mean_level = []
+    try:
+        sf = h.surface
+        ts, es = sf["time"].values, sf["eta"].values
+        H = float(sf.attrs["fill_depth"])
+        j = 0
+        while (j + 1) * period <= ts[-1] + 1e-9:
+            w = (ts >= j * period) & (ts < (j + 1) * period)
+            mean_level.append(float(np.nanmean(es[w]) / H))
+            j += 1
+    except (AttributeError, KeyError, OSError):  # no surface.nc in this run folder
+        pass
     n = int(summ.get("n_fluid", 0)) or None
     crossings = summ.get("diagnostics", {}).get("particles_reflected")
     result = dict(run=str(path), probe=float(xs[k]), period=period, maxima=maxima,
                   phases=phases, crossings=crossings, n=n,
                   crossings_per_particle=(crossings / n if crossings is not None and n
                                           else None),
-                  steadiness=steadiness(maxima, phases), status=summ.get("status"))
+                  steadiness=steadiness(maxima, phases), status=summ.get("status"),
+                  mean_level_over_H=mean_level)
     print(f"{path}: probe x = {xs[k]:.3f} m, T = {period:.4f} s, status {result['status']}")
     print("window  max(m)   phase(T)")
     for i, (m, p) in enumerate(zip(maxima, phases)):
         print(f"{i:6d}  {m:.4f}   {p:.3f}")
     print(f"steady from window 3: {result['steadiness']}")
     print(f"crossings {crossings} of {n} particles")
+    if mean_level:
+        print("tank-mean surface elevation / H per period [kT, (k+1)T) (the area under the "
+              "surface over L H, minus 1): " + ", ".join(f"{v:+.3f}" for v in mean_level))
     return result
 
 
@@ -158,7 +212,8 @@ def main(argv=None) -> dict:
     cfg = load_config(args.case, overrides=over)
     rec = ProbeRecord(args.probe, cfg.probes.interval)
     crossings = CrossingLog(cfg.derived().period)
-    sim = Simulation.from_config(cfg, outputs=[rec], callbacks=[crossings])
+    bulk = BulkLog(cfg.derived().period)
+    sim = Simulation.from_config(cfg, outputs=[rec], callbacks=[crossings, bulk])
     wall = time.perf_counter()
     failure = None
     try:
@@ -174,7 +229,7 @@ def main(argv=None) -> dict:
                   max_u_over_c0=d.max_u_over_c0, density=[d.rho_min, d.rho_max],
                   crossings_by_period={k: v for k, v in sorted(crossings.counts.items())},
                   crossing_events=crossings.events,
-                  steps=sim.steps, wall_s=wall, failure=failure,
+                  steps=sim.steps, wall_s=wall, failure=failure, geometry=bulk.rows,
                   steadiness=steadiness(maxima, phases))
     print(f"{args.case} {' '.join(args.set)} ppd={args.ppd} n={result['n']} "
           f"T={result['period']:.4f} s wall={wall:.0f} s")
@@ -185,6 +240,9 @@ def main(argv=None) -> dict:
     print(f"crossings {d.reflected} ({result['crossings_per_particle']:.2f} per particle), "
           f"max|u|/c0 {d.max_u_over_c0:.3f}, density {d.rho_min:.0f}-{d.rho_max:.0f}")
     print(f"steady from window 3: {result['steadiness']}")
+    print("at period ends: area under the surface / volume "
+          + ", ".join(f"{r['area']:.3f}" for r in bulk.rows)
+          + "; interior concentration " + ", ".join(f"{r['shepard']:.3f}" for r in bulk.rows))
     side = [e for e in crossings.events if e["wall"] in ("left", "right")]
     if side:
         ys = np.array([e["y_over_dx"] for e in side])
