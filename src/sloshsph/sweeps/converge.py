@@ -15,7 +15,6 @@ beside the sweep's own ``summary.csv`` and member folders.
 
 from __future__ import annotations
 
-import csv
 import json
 import logging
 import math
@@ -29,12 +28,12 @@ from ..analysis import run_metrics, run_parameters, scalar_metrics
 from ..analysis.convergence import GridConvergence, grid_convergence
 from ..config import load_config
 from ..errors import ConfigError
-from ..io.files import atomic_write, atomic_write_text, jsonable
+from ..io.files import atomic_write_text, jsonable
 from ..io.runhandle import open_run
 from ..report.convergence import plot_convergence
 from .definition import Sweep, make_sweep
 from .execution import SweepResult, run_sweep
-from .tables import _csv_cell
+from .tables import write_rows_csv
 
 __all__ = ["CONVERGE_PPD", "CONVERGENCE_CSV", "CONVERGENCE_JSON", "ConvergenceResult",
            "converge", "converge_sweep", "measure_convergence", "parse_ppd"]
@@ -195,7 +194,7 @@ def measure_convergence(sweep: Sweep, assumed_order: float = 1.0) -> Convergence
     case = sweep.members[0].config.name if sweep.members else ""
     result = ConvergenceResult(case=case, out=out, ppd=ppd, dx=dx, metrics=results, units=units,
                                rows=rows, members=members, figures=figures)
-    _write_csv(out / CONVERGENCE_CSV, rows)
+    write_rows_csv(out / CONVERGENCE_CSV, rows)
     atomic_write_text(out / CONVERGENCE_JSON, json.dumps(jsonable({
         "case": case, "base": sweep.base, "set": sweep.set, "ppd": ppd, "dx_m": dx,
         "members": members, "assumed_order_two_grids": assumed_order,
@@ -206,16 +205,3 @@ def measure_convergence(sweep: Sweep, assumed_order: float = 1.0) -> Convergence
     return result
 
 
-def _write_csv(path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
-    columns: list[str] = []
-    for row in rows:
-        columns += [k for k in row if k not in columns]
-
-    def fill(tmp: Path) -> None:
-        with open(tmp, "w", newline="", encoding="utf-8") as f:
-            writer = csv.writer(f)
-            writer.writerow(columns)
-            for row in rows:
-                writer.writerow([_csv_cell(row.get(c)) for c in columns])
-
-    atomic_write(path, fill)

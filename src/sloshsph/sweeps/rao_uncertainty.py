@@ -36,9 +36,10 @@ from ..analysis import PROBE_X
 from ..analysis.convergence import grid_convergence
 from ..errors import ConfigError
 from ..schemes import PARTICLES, family
-from .converge import PPD_KEY, _check_ppd, _write_csv
+from .converge import PPD_KEY, _check_ppd
 from .definition import Sweep, make_sweep
 from .rao import _REGIME_STYLE, _groups, _linear_curve, _number, _regime, _save, plot_occurrence
+from .tables import write_rows_csv
 
 __all__ = ["RAO_UNCERTAINTY_CSV", "UNDECIDED", "plot_rao_uncertainty", "reduce_resolutions",
            "with_resolutions", "write_rao_uncertainty"]
@@ -210,7 +211,7 @@ def write_rao_uncertainty(rows: Sequence[Mapping[str, Any]], out: str | os.PathL
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     points = reduce_resolutions(rows, probe_x, assumed_order)
-    _write_csv(out / RAO_UNCERTAINTY_CSV, points)
+    write_rows_csv(out / RAO_UNCERTAINTY_CSV, points)
     return {"csv": out / RAO_UNCERTAINTY_CSV,
             "rao": plot_rao_uncertainty(points, out / "rao.png", probe_x, model),
             "occurrence": plot_occurrence(points, out / "occurrence.png", model)}

@@ -112,8 +112,9 @@ def _csv_cell(value: Any) -> str:
     return str(value)
 
 
-def write_summary_table(rows: Sequence[Mapping[str, Any]], out: Path, sweep: Sweep | None = None) -> None:
-    """summary.csv (one row per member, empty cell = no value) and summary.nc (dim ``member``)."""
+def write_rows_csv(path: Path, rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """``rows`` as a CSV table at ``path`` (atomically): the columns in order of first
+    appearance, an empty cell for a missing or NaN value. Returns the columns."""
     columns = _columns(rows)
 
     def fill(tmp: Path) -> None:
@@ -123,7 +124,13 @@ def write_summary_table(rows: Sequence[Mapping[str, Any]], out: Path, sweep: Swe
             for row in rows:
                 writer.writerow([_csv_cell(row.get(c)) for c in columns])
 
-    atomic_write(out / SUMMARY_CSV, fill)
+    atomic_write(path, fill)
+    return columns
+
+
+def write_summary_table(rows: Sequence[Mapping[str, Any]], out: Path, sweep: Sweep | None = None) -> None:
+    """summary.csv (one row per member, empty cell = no value) and summary.nc (dim ``member``)."""
+    columns = write_rows_csv(out / SUMMARY_CSV, rows)
     _write_summary_nc(rows, columns, out, sweep)
 
 
