@@ -71,6 +71,8 @@ def _leaf_fields():
 
 
 LEAVES = _leaf_fields()
+# keys whose booleans are read as the old switch (test_config checks the mapping)
+SWITCHES_BEFORE = {"numerics.wall_contact_stages"}
 KEYS = {key for key, _, _ in LEAVES}
 SECTIONS = [s for s, f in Config.model_fields.items() if _section_model(f) is not None]
 
@@ -262,6 +264,10 @@ def test_wrong_types_are_named(tmp_path_factory, capsys, data):
     value = data.draw(wrong_value(kind))
     if kind[0] == "int":
         assume(not isinstance(value, int) or isinstance(value, bool))
+    if key in SWITCHES_BEFORE:
+        # a key that was a true/false switch before it had named forms: the booleans are
+        # its old spellings (config.toml files of earlier runs), not wrong types
+        assume(not isinstance(value, bool))
     status, captured, _ = _show(tmp_path_factory.mktemp("type"), _toml({key: value}), capsys)
     err = _one_message(status, captured)
     assert _key_in(err, key), err

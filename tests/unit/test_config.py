@@ -499,3 +499,12 @@ def test_sensor_radius_between_two_spacings_and_the_support():
             cfg.with_overrides({"pressure.radius": bad})
     with pytest.raises(ConfigError, match="records nothing"):
         load_config("C47", overrides={"pressure.loads": False})
+
+
+def test_the_old_switch_of_the_stage_wise_contact_still_reads():
+    # numerics.wall_contact_stages was true/false before it had the "tension" form; run
+    # folders written then say so in their config.toml, which must still load
+    for old, new in ((True, "all"), (False, "none")):
+        assert load_config("C47", {"numerics.wall_contact_stages": old}).numerics.wall_contact_stages == new
+    with pytest.raises(ConfigError, match="wall_contact_stages"):
+        load_config("C47", {"numerics.wall_contact_stages": "some"})
