@@ -227,6 +227,9 @@ class NumericsConfig(_Section):
         "symmetric", description='set A momentum: "mls" corrected gradient (M7) or "symmetric" set B sum (M6) for every particle'
     )
     delta: float = Field(0.1, ge=0, le=1, description='1, delta-SPH coefficient of the "delta" filter (M10)')
+    volume_relaxation: float = Field(
+        0.0, ge=0, description="h/c0, relaxation time tau of the interior particles' volumes towards the volumes their positions give: d ln J/dt -= ln(sum_j W_ij dV_j)/tau (docs/method.md M10b); 0 = off"
+    )
     filter_interval: int = Field(1, ge=1, description="steps; with filter = \"mls\": re-initialise density every this many steps (1: the paper's 'at each time step')")
     shifting: Literal["none", "fickian"] = Field(
         "fickian", description='particle shifting: "fickian" moves particles down the concentration gradient, tangentially at the free surface (delta+-SPH, docs/method.md M16), or "none"'

@@ -164,6 +164,12 @@ class Model:
         if n.filter == "mls" and self.steps % n.filter_interval == 0:
             s.logj = self.scheme.filtered_logj(x, y, u, v, lj, self.motion.frame(self.t))
             self._fresh_neighbourhood = True
+        elif n.volume_relaxation > 0.0:
+            # M10b: the interior volumes relax towards those the positions give, over a
+            # fixed time (the same at any Courant number), integrated exactly over the step
+            lnc = self.scheme.log_concentration(x, y, u, v, lj, self.motion.frame(self.t))
+            tau = n.volume_relaxation * d.h / d.c0
+            s.logj = lj - (1.0 - math.exp(-dt / tau)) * lnc
 
     def raise_non_finite(self, *extra) -> None:
         """SimulationError naming the first particle with a non-finite value (in the state
@@ -198,7 +204,10 @@ class Model:
                 f"c0 = {d.c0:.4g} m/s",
                 f"numerics: scheme {n.scheme}, kernel {n.kernel} (h/dx = {n.smoothing_ratio:.3g}), "
                 f"integrator {n.integrator} at Courant {n.courant:.3g} (acoustic step "
-                f"{d.dt_acoustic:.4g} s), filter {n.filter}, shifting {n.shifting}"]
+                f"{d.dt_acoustic:.4g} s), filter {n.filter}, shifting {n.shifting}, "
+                + (f"volume relaxation over {n.volume_relaxation:g} h/c0 = "
+                   f"{n.volume_relaxation * d.h / d.c0:.3g} s"
+                   if n.volume_relaxation > 0.0 and n.filter != "mls" else "no volume relaxation")]
 
     def failed_state_arrays(self) -> dict:
         """failed_state.npz's arrays: the state just before the failing step (x, y, u, v,

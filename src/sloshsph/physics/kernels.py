@@ -143,6 +143,18 @@ def kernel_from_pair(kind, s, h):
     return c * t3 * s * (2.0 * (2.0 - 2.0 * s) + 1.0), 5.0 * c * t3 / (h * h)
 
 
+def lattice_shepard(kind: int, h: float, dx: float) -> float:
+    """M4's Shepard sum at a node of an infinite square lattice of spacing dx, self term
+    included: what c_i reads where particles and volumes agree (the Gaussian at
+    h/dx = 1.33 gives 1 to 1e-5, Wendland 1.009; M10b's reference)."""
+    n = int(math.ceil(3.0 * h / dx)) + 1
+    total = 0.0
+    for a in range(-n, n + 1):
+        for b in range(-n, n + 1):
+            total += kernel_w(kind, dx * math.hypot(a, b), h)
+    return total * dx * dx
+
+
 class Kernel:
     """A kernel choice: compiled value, derivative, both at once (``w_dw``, one
     exponential) and the support radius in units of h."""

@@ -105,3 +105,4 @@ def clamp_shift(shift: np.ndarray, limit: float) -> None:
     big = mag > limit
     if big.any():
         shift[big] *= (limit / mag[big])[:, None]
+

@@ -21,10 +21,12 @@ import numpy as np
 from ..physics.eos import pressure_from_density
 from ..physics.frame import Frame, as_frame, fill_body_force, force_at
 from ..physics.ghosts import count_ghosts, fill_ghosts, ghost_density_gradients, ghost_images
-from ..physics.kernels import Kernel, get_kernel, kernel_from_pair, kernel_pair, kernel_w
+from ..physics.kernels import (Kernel, get_kernel, kernel_from_pair, kernel_pair, kernel_w,
+                               lattice_shepard)
 from ..physics.mls import condition_number, mls_weight, sym3_inverse
 from ..physics.neighbours import Grid, build_cells, cell_of, verlet_list
 from ..physics.pair import delta_psi, viscosity_pi
+from ..physics.consistency import interior_log_concentration
 from ..physics.shifting import shifting_pass, sym2_min_eigenvalue
 from ..physics.wall_pressure import sensor_pressures
 from .registry import register_scheme
@@ -380,6 +382,7 @@ class CSPH:
         self.shifting = bool(shifting)
         self.dx = float(np.sqrt(dv0.mean())) if dx is None else float(dx)
         self.w_dx = kernel_w(kernel.kind, self.dx, self.h)  # W(dx) of M16's anti-clustering term
+        self.c_lattice = lattice_shepard(kernel.kind, self.h, self.dx)  # M10b's reference
         self.mass = mass
         self.dv0 = dv0
         reach = self.support + self.skin
@@ -538,6 +541,19 @@ class CSPH:
         lam[nf:] = lam[self.parent[nf:nt]]
         shifting_pass(nf, nbh.x, nbh.y, nbh.dv, lam, self.nrm, nbh.nstart, nbh.nidx,
                       self.pair_s, self.kernel.kind, self.h, self.w_dx, self.shift_direction)
+
+    def log_concentration(self, x, y, u, v, logj, body_force) -> np.ndarray:
+        """M10b's ln C_i for a state (0 outside the interior). Leaves ``self.last``
+        ready for the probes."""
+        nbh = self.neighbourhood(x, y, u, v, logj, body_force)
+        self.moments(nbh, density=False, surface=True)
+        nf, nt = nbh.n_fluid, nbh.n_total
+        lam = self.alam[:nt]
+        lam[nf:] = lam[self.parent[nf:nt]]
+        out = np.empty(nf)
+        interior_log_concentration(nf, lam, self.shep, self.c_lattice, nbh.nstart, nbh.nidx,
+                                   self.pair_s, out)
+        return out
 
     def filtered_logj(self, x, y, u, v, logj, body_force):
         """Spatial filter, docs/method.md §6 option 1: re-initialise density by M8 and
