@@ -95,3 +95,33 @@ def test_relaxation_moves_ln_j_by_its_fraction():
     assert 0.01 < fraction < 0.2
     np.testing.assert_allclose(relaxed.state.logj - plain.state.logj, -fraction * lnc,
                                rtol=1e-9, atol=1e-15)
+
+
+def test_average_keeps_the_drift_and_removes_the_particle_scale_scatter():
+    # a uniform drift of 0.005 plus a +-0.01 scatter alternating from particle to
+    # particle: the kernel average returns the drift (a Gaussian passes the shortest
+    # wavelengths at under 1 %) and leaves the non-interior particles at 0
+    from sloshsph.physics.consistency import smoothed_mismatch
+
+    st, lnc = _mismatch(1.0)
+    interior = lnc != 0.0
+    xs, ys = st.x, st.y
+    checker = np.where((np.floor(xs / DX) + np.floor(ys / DX)) % 2 == 0, 1.0, -1.0)
+    assert abs(checker[interior].mean()) < 0.2
+    field = np.where(interior, 0.005 + 0.01 * checker, 0.0)
+    # the scheme of _mismatch is gone; rebuild one for its neighbourhood
+    scheme = CSPH(kernel=get_kernel("gaussian"), h=1.33 * DX, length=L, height=HT, rho0=RHO0,
+                  c0=C0, viscosity_alpha=0.0, kappa_max=4.0, mass=st.mass, dv0=st.dv0,
+                  delta=0.1, shifting=True, dx=DX)
+    scheme.log_concentration(st.x, st.y, st.u, st.v, st.logj, (0.0, -G))
+    nbh = scheme.last
+    out = np.empty(st.x.size)
+    smoothed_mismatch(st.x.size, field, nbh.dv, nbh.nstart, nbh.nidx, scheme.pair_s,
+                      scheme.kernel.kind, scheme.h, out)
+    assert np.all(out[~interior] == 0.0)
+    # deep interior particles see the drift; those whose average reaches the interior's
+    # edge see a truncated checkerboard, but nothing is amplified
+    err = np.abs(out[interior] - 0.005)
+    assert np.median(err) < 1e-4
+    assert err.max() <= 0.01
+    assert np.std(out[interior]) < 0.2 * np.std(field[interior])

@@ -14,6 +14,7 @@ import math
 
 import numba as nb
 
+from .kernels import kernel_from_pair
 from .shifting import LAMBDA_SURFACE
 
 
@@ -33,3 +34,28 @@ def interior_log_concentration(nf, lam, shep, c_lattice, nstart, nidx, pair_s, o
                     ok = False
                     break
         out[i] = math.log(shep[i] / c_lattice) if ok else 0.0
+
+
+@nb.njit(parallel=True, cache=True)
+def smoothed_mismatch(nf, mismatch, dv, nstart, nidx, pair_s, kind, h, out):
+    """The interior mismatch averaged over each interior particle's interior neighbours
+    with the kernel (a Shepard average): the drift M10b corrects spans many particles,
+    the particle-scale scatter of c_i (disorder) is not a drift and would only feed
+    pressure noise."""
+    for i in nb.prange(nf):
+        if mismatch[i] == 0.0:
+            out[i] = 0.0
+            continue
+        num = 0.0
+        den = 0.0
+        for kk in range(nstart[i], nstart[i + 1]):
+            j = nidx[kk]
+            s = pair_s[kk]
+            if s == 0.0 and j != i:
+                continue
+            if j >= nf or mismatch[j] == 0.0:
+                continue
+            w, _ = kernel_from_pair(kind, s, h) if j != i else kernel_from_pair(kind, 1.0, h)
+            num += w * dv[j] * mismatch[j]
+            den += w * dv[j]
+        out[i] = num / den if den > 0.0 else mismatch[i]

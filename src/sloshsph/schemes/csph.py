@@ -26,7 +26,7 @@ from ..physics.kernels import (Kernel, get_kernel, kernel_from_pair, kernel_pair
 from ..physics.mls import condition_number, mls_weight, sym3_inverse
 from ..physics.neighbours import Grid, build_cells, cell_of, verlet_list
 from ..physics.pair import delta_psi, viscosity_pi
-from ..physics.consistency import interior_log_concentration
+from ..physics.consistency import interior_log_concentration, smoothed_mismatch
 from ..physics.shifting import shifting_pass, sym2_min_eigenvalue
 from ..physics.wall_pressure import sensor_pressures
 from .registry import register_scheme
@@ -543,8 +543,8 @@ class CSPH:
                       self.pair_s, self.kernel.kind, self.h, self.w_dx, self.shift_direction)
 
     def log_concentration(self, x, y, u, v, logj, body_force) -> np.ndarray:
-        """M10b's ln C_i for a state (0 outside the interior). Leaves ``self.last``
-        ready for the probes."""
+        """M10b's kernel-averaged mismatch <ln(c/c_lattice)> for a state (0 outside the
+        interior). Leaves ``self.last`` ready for the probes."""
         nbh = self.neighbourhood(x, y, u, v, logj, body_force)
         self.moments(nbh, density=False, surface=True)
         nf, nt = nbh.n_fluid, nbh.n_total
@@ -553,7 +553,10 @@ class CSPH:
         out = np.empty(nf)
         interior_log_concentration(nf, lam, self.shep, self.c_lattice, nbh.nstart, nbh.nidx,
                                    self.pair_s, out)
-        return out
+        smooth = np.empty(nf)
+        smoothed_mismatch(nf, out, nbh.dv, nbh.nstart, nbh.nidx, self.pair_s,
+                          self.kernel.kind, self.h, smooth)
+        return smooth
 
     def filtered_logj(self, x, y, u, v, logj, body_force):
         """Spatial filter, docs/method.md §6 option 1: re-initialise density by M8 and
