@@ -79,7 +79,7 @@ def test_relaxation_moves_ln_j_by_its_fraction():
     # ends where one without ends (the positions do not depend on it within the step),
     # less (1 - exp(-dt/tau)) ln(c/c_lattice) of that end state, interior only
     over = {"numerics.particles_per_depth": 6, "motion.kind": "none"}
-    plain = Model(load_config("still", overrides=over))
+    plain = Model(load_config("still", overrides={**over, "numerics.volume_relaxation": 0.0}))
     relaxed = Model(load_config("still", overrides={**over, "numerics.volume_relaxation": 30.0}))
     for m in (plain, relaxed):
         m.state.logj = m.state.logj + math.log(1.01)

@@ -9,8 +9,12 @@ soonest. The same run through ``python validation/long_bore.py bouscasse2013 --p
 4,029 at the floor); with it (the default) 0.050, 0.070, 0.069, 0.062, 0.066, 0.067,
 0.063 m, phases 0.87-0.88 T from window 2, 78 crossings (8 at the floor). With the
 wall contact of M11b as well (the default since issue 14's second round): 0.051, 0.071,
-0.066, 0.065, 0.065, 0.064, 0.063 m, phases 0.87-0.89 T, no crossing. Every test below
-fails without the shift; the last one also without the contact.
+0.066, 0.065, 0.065, 0.064, 0.063 m, phases 0.87-0.89 T, no crossing. With the volume
+relaxation of M10b as well (the default since issue 14's fourth round): 0.046, 0.066,
+0.062, 0.062, 0.061, 0.061, 0.063 m, phases 0.88-0.89 T, no crossing, and the area
+under the surface within 1.2 % of the volume from period 2. Every test below fails
+without the shift; the crossings test also without the contact, the area test without
+the relaxation.
 """
 
 import numpy as np
@@ -24,11 +28,30 @@ from simruns import simulate
 PROBE = 0.05
 
 
+class AreaLog:
+    """Callback: at each period end, the area under the free surface (heights every 2 dx)
+    over the particles' volume sum(m/rho); 1 at the start, above 1 when the set bulks."""
+
+    def __init__(self, period):
+        self.period, self.next, self.ratios = period, 0, []
+
+    def __call__(self, sim):
+        if sim.t + 1e-9 < self.next * self.period:
+            return
+        self.next += 1
+        s, d, length = sim.state, sim.derived, sim.cfg.tank.length
+        xs = np.arange(d.dx, length - 0.5 * d.dx, 2.0 * d.dx)
+        area = np.mean(sim.model.surface_heights(xs)) * length
+        self.ratios.append(area / float((s.dv0 * np.exp(s.logj)).sum()))
+
+
 @pytest.fixture(scope="module")
 def bore():
     over = {"numerics.particles_per_depth": 4, "run.periods": 8.0}
     period = load_config("bouscasse2013", overrides=over).derived().period
-    sim, rec = simulate("bouscasse2013", over, 8.0 * period, [PROBE], 0.005)
+    areas = AreaLog(period)
+    sim, rec = simulate("bouscasse2013", over, 8.0 * period, [PROBE], 0.005, callbacks=[areas])
+    sim.area_ratios = np.array(areas.ratios)
     t, eta, _, _ = rec.arrays()
     maxima, phases = [], []
     for k, w in enumerate(period_windows(t, period, t0=0.25 * period)):
@@ -69,3 +92,15 @@ def test_wall_crossings_stay_rare(bore):
     # (docs/method.md §C16); 9.6 per particle with neither
     sim, _, _ = bore
     assert sim.diagnostics.reflected / sim.state.n < 0.01
+
+
+def test_particle_set_keeps_the_room_its_volumes_take(bore):
+    # docs/method.md M10b: the area under the surface over the particles' volume, at the
+    # ends of periods 2-8. Measured 0.988-1.002 with the volume relaxation; without it
+    # (numerics.volume_relaxation = 0) 1.010, 1.033, 1.027, 1.012, 1.009, 0.997, 0.981,
+    # the set bulking by up to 3.3 % and then compacting. 2 %: a layer 2 % deeper runs
+    # its bore 1 % faster (celerity ~ sqrt(g h)), a phase error of 0.01 T per crossing
+    sim, _, _ = bore
+    late = sim.area_ratios[2:]
+    assert late.size >= 7, sim.area_ratios
+    assert np.all(np.abs(late - 1.0) <= 0.02), sim.area_ratios

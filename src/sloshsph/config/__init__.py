@@ -17,7 +17,7 @@ from .compare import (MACHINE_FREE, RESUME_FREE, check_same_config, comparable,
                       config_difference)
 from .derived import Derived
 from .layers import EXCLUSIVE_GROUPS, apply_overrides, check_layer, parse_set_options
-from .loading import BUILTIN_CASES, builtin_case_path, load_config
+from .loading import BUILTIN_CASES, builtin_case_path, keep_older_numerics, load_config
 from .schema import Config, validate
 from .writing import config_to_toml
 
@@ -35,6 +35,7 @@ __all__ = [
     "comparable",
     "config_difference",
     "config_to_toml",
+    "keep_older_numerics",
     "load_config",
     "parse_set_options",
     "validate",

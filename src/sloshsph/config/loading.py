@@ -42,7 +42,8 @@ def load_config(case: str | os.PathLike = "C47", overrides: Mapping[str, Any] | 
     """
     path = _resolve_case(case)
     data = _read_toml(path)
-    data.pop("derived", None)
+    if data.pop("derived", None) is not None:
+        keep_older_numerics(data)
     check_layer(data, where=f" (both set in {path})")
     data.setdefault("name", path.stem if path.name != "config.toml" else path.parent.name)
     _anchor_motion_file(data, path.parent)
@@ -50,6 +51,20 @@ def load_config(case: str | os.PathLike = "C47", overrides: Mapping[str, Any] | 
         data = apply_overrides(data, overrides)
         _anchor_motion_file(data, Path.cwd())  # a --set file is relative to where it was typed
     return validate(data)
+
+
+# keys whose default changed the scheme, with the value a run saved before the key existed
+# ran with: a run folder (config.toml with [derived]) or checkpoint of that version resumes
+# or reruns as it was run
+KEYS_ADDED_LATER = {("numerics", "volume_relaxation"): 0.0}
+
+
+def keep_older_numerics(data: dict[str, Any]) -> None:
+    """Fill the keys a saved configuration of an earlier version lacks with what it ran."""
+    for (section, key), value in KEYS_ADDED_LATER.items():
+        table = data.setdefault(section, {})
+        if isinstance(table, dict):
+            table.setdefault(key, value)
 
 
 def _anchor_motion_file(data: dict[str, Any], base: Path) -> None:

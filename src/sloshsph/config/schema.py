@@ -228,7 +228,7 @@ class NumericsConfig(_Section):
     )
     delta: float = Field(0.1, ge=0, le=1, description='1, delta-SPH coefficient of the "delta" filter (M10)')
     volume_relaxation: float = Field(
-        0.0, ge=0, description="h/c0, relaxation time tau of the interior particles' volumes towards the volumes their positions give: d ln J/dt -= ln(sum_j W_ij dV_j)/tau (docs/method.md M10b); 0 = off"
+        300.0, ge=0, description="h/c0, relaxation time tau of the interior particles' volumes towards the volumes their positions give: d ln J/dt -= <ln(c_i/c_lattice)>/tau, c_i the Shepard sum, <> its kernel average (docs/method.md M10b); 0 = off; ignored with filter = \"mls\""
     )
     filter_interval: int = Field(1, ge=1, description="steps; with filter = \"mls\": re-initialise density every this many steps (1: the paper's 'at each time step')")
     shifting: Literal["none", "fickian"] = Field(

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..version import __version__
-from ..config import Config, comparable, config_to_toml
+from ..config import Config, comparable, config_to_toml, keep_older_numerics
 from ..errors import ResumeError
 from .files import atomic_savez
 
@@ -154,6 +154,7 @@ def checkpoint_config(ckpt: dict[str, Any]) -> Config:
     """The configuration stored in a checkpoint, validated."""
     data = tomllib.loads(ckpt["config"])
     data.pop("derived", None)
+    keep_older_numerics(data)
     try:
         return Config.model_validate(data)
     except Exception as e:  # a checkpoint of another version with other keys
