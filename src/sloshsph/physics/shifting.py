@@ -105,4 +105,3 @@ def clamp_shift(shift: np.ndarray, limit: float) -> None:
     big = mag > limit
     if big.any():
         shift[big] *= (limit / mag[big])[:, None]
-

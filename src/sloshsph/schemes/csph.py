@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from ..physics.consistency import interior_log_concentration, smoothed_mismatch
 from ..physics.eos import pressure_from_density
 from ..physics.frame import Frame, as_frame, fill_body_force, force_at
 from ..physics.ghosts import count_ghosts, fill_ghosts, ghost_density_gradients, ghost_images
@@ -26,7 +27,6 @@ from ..physics.kernels import (Kernel, get_kernel, kernel_from_pair, kernel_pair
 from ..physics.mls import condition_number, mls_weight, sym3_inverse
 from ..physics.neighbours import Grid, build_cells, cell_of, verlet_list
 from ..physics.pair import delta_psi, viscosity_pi
-from ..physics.consistency import interior_log_concentration, smoothed_mismatch
 from ..physics.shifting import shifting_pass, sym2_min_eigenvalue
 from ..physics.wall_pressure import sensor_pressures
 from .registry import register_scheme
@@ -536,20 +536,26 @@ class CSPH:
 
     def _shift_direction(self, nbh: Neighbourhood) -> None:
         """M16's vector without its factor, for the state of this evaluation."""
+        nf = nbh.n_fluid
+        lam = self._lambdas_with_ghosts(nbh)
+        shifting_pass(nf, nbh.x, nbh.y, nbh.dv, lam, self.nrm, nbh.nstart, nbh.nidx,
+                      self.pair_s, self.kernel.kind, self.h, self.w_dx, self.shift_direction)
+
+    def _lambdas_with_ghosts(self, nbh: Neighbourhood) -> np.ndarray:
+        """M16's surface indicator of the fluid (from the last pass 1) and of each ghost,
+        which carries its parent's."""
         nf, nt = nbh.n_fluid, nbh.n_total
         lam = self.alam[:nt]
         lam[nf:] = lam[self.parent[nf:nt]]
-        shifting_pass(nf, nbh.x, nbh.y, nbh.dv, lam, self.nrm, nbh.nstart, nbh.nidx,
-                      self.pair_s, self.kernel.kind, self.h, self.w_dx, self.shift_direction)
+        return lam
 
     def log_concentration(self, x, y, u, v, logj, body_force) -> np.ndarray:
         """M10b's kernel-averaged mismatch <ln(c/c_lattice)> for a state (0 outside the
         interior). Leaves ``self.last`` ready for the probes."""
         nbh = self.neighbourhood(x, y, u, v, logj, body_force)
         self.moments(nbh, density=False, surface=True)
-        nf, nt = nbh.n_fluid, nbh.n_total
-        lam = self.alam[:nt]
-        lam[nf:] = lam[self.parent[nf:nt]]
+        nf = nbh.n_fluid
+        lam = self._lambdas_with_ghosts(nbh)
         out = np.empty(nf)
         interior_log_concentration(nf, lam, self.shep, self.c_lattice, nbh.nstart, nbh.nidx,
                                    self.pair_s, out)
