@@ -511,19 +511,22 @@ def test_the_old_switch_of_the_stage_wise_contact_still_reads():
 
 
 def test_a_run_folder_of_an_earlier_version_keeps_its_numerics(tmp_path):
-    # a config.toml written before numerics.volume_relaxation existed ran without it: a
-    # rerun or resume of that folder must not switch it on by the new default
+    # a config.toml written before numerics.volume_relaxation and wall_contact_stages existed
+    # ran without them: a rerun or resume of that folder must not switch them on by the new
+    # defaults
     from sloshsph.config import config_to_toml
 
     cfg = load_config("C47")
     text = config_to_toml(cfg)
     old = "\n".join(line for line in text.splitlines()
-                    if not line.startswith("volume_relaxation"))
+                    if not line.startswith(("volume_relaxation", "wall_contact_stages")))
     folder = tmp_path / "old_run"
     folder.mkdir()
     (folder / "config.toml").write_text(old + "\n[derived]\ndx = 0.01\n")
     assert load_config(folder).numerics.volume_relaxation == 0.0
-    # a case file (no [derived]) takes the default
+    assert load_config(folder).numerics.wall_contact_stages == "none"
+    # a case file (no [derived]) takes the defaults
     case = tmp_path / "mine.toml"
     case.write_text(old)
     assert load_config(case).numerics.volume_relaxation == cfg.numerics.volume_relaxation > 0
+    assert load_config(case).numerics.wall_contact_stages == cfg.numerics.wall_contact_stages == "tension"

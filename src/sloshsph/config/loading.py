@@ -56,7 +56,11 @@ def load_config(case: str | os.PathLike = "C47", overrides: Mapping[str, Any] | 
 # keys whose default changed the scheme, with the value a run saved before the key existed
 # ran with: a run folder (config.toml with [derived]) or checkpoint of that version resumes
 # or reruns as it was run
-KEYS_ADDED_LATER = {("numerics", "volume_relaxation"): 0.0}
+KEYS_ADDED_LATER = {
+    ("numerics", "volume_relaxation"): 0.0,
+    # saved before the key existed: most such runs held the contact at the step's end only
+    ("numerics", "wall_contact_stages"): "none",
+}
 
 
 def keep_older_numerics(data: dict[str, Any]) -> None:

@@ -241,7 +241,7 @@ class NumericsConfig(_Section):
         0.25, ge=0, le=0.5, description="1, free-slip contact: a particle closer to a wall than this many dx loses its velocity into the wall at the end of a step (docs/method.md M11b; 0 = off, the safety net alone)"
     )
     wall_contact_stages: Literal["none", "tension", "all"] = Field(
-        "none", description='also hold the contact at every integrator stage (no position rate or acceleration into a wall within wall_contact, docs/method.md M11b): "tension" for particles below rho0 only (their images attract them), "all" for every touching particle (removes the lid-corner crossings of Ccc and spheric10 but makes C47\'s bore depend on the time step), "none" (README, Long forced runs); true/false read as "all"/"none"'
+        "tension", description='also hold the contact at every integrator stage (no position rate or acceleration into a wall within wall_contact, docs/method.md M11b): "tension" for particles below rho0 only (their images attract them; removes the lid-corner crossings of Ccc and spheric10, C47\'s bore independent of the step with the volume relaxation), "all" for every touching particle (holds the floor\'s bottom row too: C47\'s bore then depends on the time step), "none" the end-of-step contact alone (README, Long forced runs); true/false read as "all"/"none"'
     )
 
     @field_validator("wall_contact_stages", mode="before")
