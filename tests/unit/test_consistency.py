@@ -77,16 +77,18 @@ def test_surface_layer_is_left_alone():
 def test_relaxation_moves_ln_j_by_its_fraction():
     # still water whose volumes are 1 % too large everywhere: one step with the relaxation
     # ends where one without ends (the positions do not depend on it within the step),
-    # less (1 - exp(-dt/tau)) ln(c/c_lattice) of that end state, interior only
+    # less (1 - exp(-dt/tau)) ln(c/c_lattice) of the step's start state (taken from the
+    # step's first evaluation), interior only
     over = {"numerics.particles_per_depth": 6, "motion.kind": "none"}
     plain = Model(load_config("still", overrides={**over, "numerics.volume_relaxation": 0.0}))
     relaxed = Model(load_config("still", overrides={**over, "numerics.volume_relaxation": 30.0}))
     for m in (plain, relaxed):
         m.state.logj = m.state.logj + math.log(1.01)
+    start = plain.state.arrays()[:5]
+    lnc = plain.scheme.log_concentration(*start, plain.motion.frame(plain.t))
     plain.step(1.0)
     relaxed.step(1.0)
     np.testing.assert_array_equal(relaxed.state.x, plain.state.x)
-    lnc = relaxed.scheme.log_concentration(*plain.state.arrays()[:5], plain.motion.frame(plain.t))
     interior = lnc != 0.0
     assert interior.sum() > 0.1 * lnc.size
     np.testing.assert_allclose(lnc[interior], math.log(1.01), atol=2e-3)

@@ -134,8 +134,12 @@ class Model:
                                        courant=courant)
         n_left = steps_to_land(t_limit - self.t, dt_dynamic)
         dt = (t_limit - self.t) / max(n_left, 1)
-        x, y, u, v, lj = self.integrator.step(self.rates, self.t, st, dt, k1)
         n = self.cfg.numerics
+        relax = n.filter != "mls" and n.volume_relaxation > 0.0
+        # M10b's mismatch at the step's start, from k1's pass 1 (lagged by one step
+        # against a relaxation time of about 150 steps; no pass of its own)
+        lnc = self.scheme.last_log_concentration() if relax else None
+        x, y, u, v, lj = self.integrator.step(self.rates, self.t, st, dt, k1)
         if n.shifting != "none":
             # M16 from the step's first evaluation, never more than the step's largest
             # advection; the fields are not corrected (the shift is that small)
@@ -164,10 +168,9 @@ class Model:
         if n.filter == "mls" and self.steps % n.filter_interval == 0:
             s.logj = self.scheme.filtered_logj(x, y, u, v, lj, self.motion.frame(self.t))
             self._fresh_neighbourhood = True
-        elif n.volume_relaxation > 0.0:
+        elif relax:
             # M10b: the interior volumes relax towards those the positions give, over a
             # fixed time (the same at any Courant number), integrated exactly over the step
-            lnc = self.scheme.log_concentration(x, y, u, v, lj, self.motion.frame(self.t))
             tau = n.volume_relaxation * d.h / d.c0
             s.logj = lj - (1.0 - math.exp(-dt / tau)) * lnc
 
@@ -207,7 +210,11 @@ class Model:
                 f"{d.dt_acoustic:.4g} s), filter {n.filter}, shifting {n.shifting}, "
                 + (f"volume relaxation over {n.volume_relaxation:g} h/c0 = "
                    f"{n.volume_relaxation * d.h / d.c0:.3g} s"
-                   if n.volume_relaxation > 0.0 and n.filter != "mls" else "no volume relaxation")]
+                   if n.volume_relaxation > 0.0 and n.filter != "mls" else "no volume relaxation")
+                + (f", wall contact within {n.wall_contact:g} dx"
+                   + {"none": " at the step's end", "tension": ", at every stage in tension",
+                      "all": ", at every stage"}[n.wall_contact_stages]
+                   if n.wall_contact > 0.0 else ", no wall contact")]
 
     def failed_state_arrays(self) -> dict:
         """failed_state.npz's arrays: the state just before the failing step (x, y, u, v,

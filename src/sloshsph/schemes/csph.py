@@ -361,7 +361,7 @@ class CSPH:
                  c0: float, viscosity_alpha: float, kappa_max: float, mass: np.ndarray,
                  dv0: np.ndarray, filter_condition_max: float = 20.0, skin: float | None = None,
                  delta: float = 0.0, mls_momentum: bool = True, shifting: bool = False,
-                 dx: float | None = None):
+                 relax_volumes: bool = False, dx: float | None = None):
         self.kernel = kernel
         self.h = float(h)
         self.support = kernel.support(h)
@@ -380,6 +380,9 @@ class CSPH:
         # particle shifting (M16): its direction is taken from the first evaluation of a
         # step (the state at the step's start), the model scales and applies it
         self.shifting = bool(shifting)
+        # M10b's mismatch comes from the same first evaluation (its Shepard sums and
+        # surface indicator), so that relaxing the volumes costs no pass of its own
+        self.relax_volumes = bool(relax_volumes)
         self.dx = float(np.sqrt(dv0.mean())) if dx is None else float(dx)
         self.w_dx = kernel_w(kernel.kind, self.dx, self.h)  # W(dx) of M16's anti-clustering term
         self.c_lattice = lattice_shepard(kernel.kind, self.h, self.dx)  # M10b's reference
@@ -500,8 +503,9 @@ class CSPH:
     def rates(self, x, y, u, v, logj, body_force):
         """Full right-hand side; returns (du/dt, dv/dt, d lnJ/dt) for the fluid."""
         nbh = self.neighbourhood(x, y, u, v, logj, body_force)
-        # M16 needs the surface at the step's first evaluation only, M8 never here
-        self.moments(nbh, density=False, surface=self.shifting and self._fresh)
+        # M16 and M10b need the surface at the step's first evaluation only, M8 never here
+        self.moments(nbh, density=False,
+                     surface=(self.shifting or self.relax_volumes) and self._fresh)
         nf, nt = nbh.n_fluid, nbh.n_total
         if self.shifting and self._fresh:
             self._shift_direction(nbh)
@@ -554,6 +558,13 @@ class CSPH:
         interior). Leaves ``self.last`` ready for the probes."""
         nbh = self.neighbourhood(x, y, u, v, logj, body_force)
         self.moments(nbh, density=False, surface=True)
+        return self.last_log_concentration()
+
+    def last_log_concentration(self) -> np.ndarray:
+        """The same mismatch from the last pass 1, which must have computed the surface
+        indicator: ``log_concentration``'s, or a step's first ``rates`` with
+        ``relax_volumes`` (then no extra pass 1 for M10b)."""
+        nbh = self.last
         nf = nbh.n_fluid
         lam = self._lambdas_with_ghosts(nbh)
         out = np.empty(nf)
@@ -617,7 +628,7 @@ def build_csph(cfg, derived, state) -> CSPH:
                 filter_condition_max=n.filter_condition_max,
                 delta=n.delta if n.filter == "delta" else 0.0,
                 mls_momentum=n.pressure_gradient == "mls", shifting=n.shifting != "none",
-                dx=derived.dx, mass=state.mass, dv0=state.dv0,
+                relax_volumes=n.volume_relaxation > 0.0 and n.filter != "mls", dx=derived.dx, mass=state.mass, dv0=state.dv0,
                 skin=neighbour_skin(derived.support, derived.h, n.courant))
 
 
