@@ -244,6 +244,11 @@ class NumericsConfig(_Section):
         "tension", description='also hold the contact at every integrator stage (no position rate or acceleration into a wall within wall_contact, docs/method.md M11b): "tension" for particles below rho0 only (their images attract them; removes the lid-corner crossings of Ccc and spheric10, C47\'s bore independent of the step with the volume relaxation), "all" for every touching particle (holds the floor\'s bottom row too: C47\'s bore then depends on the time step), "none" the end-of-step contact alone (README, Long forced runs); true/false read as "all"/"none"'
     )
 
+    @property
+    def relaxes_volumes(self) -> bool:
+        """Whether M10b acts: on, and not replaced by the "mls" filter's re-initialisation."""
+        return self.volume_relaxation > 0.0 and self.filter != "mls"
+
     @field_validator("wall_contact_stages", mode="before")
     @classmethod
     def _stages_from_bool(cls, value):

@@ -135,7 +135,7 @@ class Model:
         n_left = steps_to_land(t_limit - self.t, dt_dynamic)
         dt = (t_limit - self.t) / max(n_left, 1)
         n = self.cfg.numerics
-        relax = n.filter != "mls" and n.volume_relaxation > 0.0
+        relax = n.relaxes_volumes
         # M10b's mismatch at the step's start, from k1's pass 1 (lagged by one step
         # against a relaxation time of about 150 steps; no pass of its own)
         lnc = self.scheme.last_log_concentration() if relax else None
@@ -210,7 +210,7 @@ class Model:
                 f"{d.dt_acoustic:.4g} s), filter {n.filter}, shifting {n.shifting}, "
                 + (f"volume relaxation over {n.volume_relaxation:g} h/c0 = "
                    f"{n.volume_relaxation * d.h / d.c0:.3g} s"
-                   if n.volume_relaxation > 0.0 and n.filter != "mls" else "no volume relaxation")
+                   if n.relaxes_volumes else "no volume relaxation")
                 + (f", wall contact within {n.wall_contact:g} dx"
                    + {"none": " at the step's end", "tension": ", at every stage in tension",
                       "all": ", at every stage"}[n.wall_contact_stages]

@@ -628,7 +628,7 @@ def build_csph(cfg, derived, state) -> CSPH:
                 filter_condition_max=n.filter_condition_max,
                 delta=n.delta if n.filter == "delta" else 0.0,
                 mls_momentum=n.pressure_gradient == "mls", shifting=n.shifting != "none",
-                relax_volumes=n.volume_relaxation > 0.0 and n.filter != "mls", dx=derived.dx, mass=state.mass, dv0=state.dv0,
+                relax_volumes=n.relaxes_volumes, dx=derived.dx, mass=state.mass, dv0=state.dv0,
                 skin=neighbour_skin(derived.support, derived.h, n.courant))
 
 
