@@ -17,8 +17,8 @@ spheric10's ramp), as a fraction of the low-pass record's peak. Prints that tabl
     python validation/pressure_noise.py --reuse         # table and figure from the runs there
 
 The runs go to validation/out/pressure_noise/ (one folder each, named case_filter). Time:
-4 min 23 s on one thread of the 2-core development machine while another run used it
-(spheric10 86 and 95 s, Ccc 39 and 34 s, plus compilation); ``--threads`` sets run.threads.
+about 4 min on one thread of the 2-core development machine while another run used it
+(spheric10 65 and 61 s, Ccc 26 and 31 s, plus compilation); ``--threads`` sets run.threads.
 README, "Sensors and wall loads", holds the table and the answer.
 """
 
