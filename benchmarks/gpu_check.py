@@ -12,8 +12,13 @@ Needs numba and numba-cuda (no package index: nothing is installed). In order:
    GPU at about 6,700 particles (C47 at 20 per depth), 1e5 and 1e6 (C47 at 78 and 245
    per depth), and of the CPU with ``--threads`` (16) threads at the same sizes;
 4. a batch of 16 members of C47 at 20 per depth (initial positions perturbed by 16
-   seeds) stepped together on the GPU (gpu/batch.py), per batch step;
-5. one table, last.
+   seeds) stepped together on the GPU (gpu/batch.py), per batch step, against 16 times
+   one member's step;
+5. a whole run through the driver (``sloshsph.run``, probes and checkpoints written) of
+   C47 at 20 per depth over ``--periods`` periods on the GPU, measured whole;
+6. the issue's targets, projected from these (the cost model's step count of C47 at 20
+   per depth over 20 periods times a measured step) and marked as projections;
+7. one table, last.
 
 ``--budget`` (s, default 420) skips what would start after it; a missing piece (no numba
 CUDA target, no device) is reported and the CPU's rows still run. ``--simulate`` sets
@@ -45,6 +50,8 @@ def parse(argv):
     p.add_argument("--threads", type=int, default=16, help="CPU threads of the CPU rows")
     p.add_argument("--budget", type=float, default=420.0, help="s, skip what starts after")
     p.add_argument("--seconds", type=float, default=3.0, help="s, timing per size")
+    p.add_argument("--periods", type=float, default=1.0,
+                   help="periods of the whole run through the driver (0: none)")
     return p.parse_args(argv)
 
 
@@ -157,6 +164,78 @@ def batch_step(members, tiny, threads, seconds):
     return b.batch.n, med, k, first
 
 
+def whole_run(tiny, periods, threads):
+    """(particles, wall s, steps, status) of C47 at 20 per depth over ``periods`` periods
+    run on the GPU through ``sloshsph.run`` into a temporary folder (outputs included)."""
+    import json
+    import tempfile
+    from pathlib import Path
+
+    import sloshsph
+    from sloshsph.config import load_config
+
+    keys = dict(TINY) if tiny else {"numerics.particles_per_depth": SIZES["6.7e3"]}
+    keys.update({"run.device": "cuda", "run.threads": threads})
+    # --tiny: two probe samples a step apart (the simulator's step costs seconds)
+    keys.update({"run.duration": 0.005, "probes.interval": 0.0025} if tiny else
+                {"run.periods": periods})
+    with tempfile.TemporaryDirectory() as folder:
+        start = time.perf_counter()
+        sloshsph.run(load_config("C47", keys), out=Path(folder) / "run", quiet=True, plot=False)
+        wall = time.perf_counter() - start
+        summary = json.loads((Path(folder) / "run" / "summary.json").read_text())
+    return (summary.get("n_fluid", "-"), wall, int(summary["steps"]), summary["status"],
+            float(summary.get("simulated_time_s", 0.0)))
+
+
+def production_steps(tiny) -> int:
+    """The cost model's step count of C47 at 20 per depth over 20 periods."""
+    from sloshsph.config import load_config
+    from sloshsph.cost import estimate
+
+    keys = dict(TINY) if tiny else {"numerics.particles_per_depth": SIZES["6.7e3"]}
+    return int(estimate(load_config("C47", {**keys, "run.periods": 20})).steps)
+
+
+def targets(rows, members, tiny) -> list[tuple]:
+    """The issue's three targets from the measured rows (projections, said so): C47 at 20
+    per depth over 20 periods in 2 min, a 16-member ensemble of it in 10 min, and at 1e6
+    particles 5e8 particle-evaluations per second (RK4: 4 evaluations a step)."""
+    def ms(size, path):
+        for r in rows:
+            if r[0] == size and r[1] == path and r[3] != "-":
+                return float(r[3]), r[2]
+        return None, None
+
+    out = []
+    try:
+        steps = production_steps(tiny)
+    except Exception as e:  # noqa: BLE001
+        return [("targets", "-", "-", "-", "-", f"no step count: {e}")]
+    one, _ = ms("tiny" if tiny else "6.7e3", "gpu")
+    whole, _ = ms("whole run", "gpu")
+    for label, per_step, target in (("20 periods (step)", one, 120.0),
+                                    ("20 periods (whole run)", whole, 120.0)):
+        if per_step is not None:
+            t = steps * per_step / 1e3
+            out.append(("target", label, "-", f"{per_step:.3f}", steps,
+                        f"projected {t / 60:.1f} min vs 2 min: {'met' if t <= target else 'NOT met'}"))
+    batch, _ = ms(f"batch {members}", "gpu")
+    if batch is not None:
+        t = steps * batch / 1e3
+        out.append(("target", f"ensemble of {members}", "-", f"{batch:.3f}", steps,
+                    f"projected {t / 60:.1f} min vs 10 min: {'met' if t <= 600 else 'NOT met'}"
+                    + (f"; batch step / ({members} x one step) = {batch / (members * one):.3f}"
+                       if one else "")))
+    big, n = ms("tiny" if tiny else "1e6", "gpu")
+    if big is not None:
+        rate = 4 * float(n) / (big / 1e3)
+        out.append(("target", "evaluations/s", n, f"{big:.3f}", "-",
+                    f"{rate:.3g} particle-evaluations/s vs 5e8: "
+                    f"{'met' if rate >= 5e8 else 'NOT met'}"))
+    return out
+
+
 def main(argv=None) -> int:
     args = parse(sys.argv[1:] if argv is None else argv)
     if args.simulate:
@@ -211,6 +290,16 @@ def main(argv=None) -> int:
         except Exception as e:  # noqa: BLE001
             rows.append((label, "gpu", "-", "-", "-", f"error: {type(e).__name__}: {e}"))
         print(f"{label} gpu: {rows[-1][2:]}", flush=True)
+    if usable and args.periods > 0 and clock.left() > 0:
+        try:
+            n, wall, steps, status, simulated = whole_run(args.tiny, args.periods, args.threads)
+            rows.append(("whole run", "gpu", n, f"{1e3 * wall / max(steps, 1):.3f}", steps,
+                         f"{status}: {wall:.1f} s for {simulated:.4g} simulated s, "
+                         "outputs included (measured whole)"))
+        except Exception as e:  # noqa: BLE001
+            rows.append(("whole run", "gpu", "-", "-", "-", f"error: {type(e).__name__}: {e}"))
+        print(f"whole run gpu: {rows[-1][2:]}", flush=True)
+    rows.extend(targets(rows, members, args.tiny))
     print("\n| size | path | particles | ms per step | steps timed | note |")
     print("|---|---|---|---|---|---|")
     for r in rows:
