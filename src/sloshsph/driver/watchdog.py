@@ -67,20 +67,22 @@ class Watchdog:
         d.max_dt = max(d.max_dt, model.dt)
 
     def _particles(self, model, report) -> None:
-        """The particle checks (crossings, density band, speed near c0) and extremes."""
-        rho = model.state.density
-        self._limits(model, report, rho)
+        """The particle checks (crossings, density band, speed near c0) and extremes, from
+        the model's ``particle_checks`` (model/checks.py): the state itself is read only
+        to name a failing particle."""
+        checks = model.particle_checks()
+        self._limits(model, report, checks)
         d = self.diagnostics
         d.reflected += report.mirrored
         d.wall_stops += report.stopped
         d.forced_rebuilds += int(report.forced_rebuild)
         d.rebuilds += report.rebuilds
-        d.rho_min = min(d.rho_min, float(rho.min()))
-        d.rho_max = max(d.rho_max, float(rho.max()))
+        d.rho_min = min(d.rho_min, checks.rho_min)
+        d.rho_max = max(d.rho_max, checks.rho_max)
         d.max_u_over_c0 = max(d.max_u_over_c0, report.umax / model.derived.c0)
-        d.set_a_fraction = float(model.scheme.set_a.mean())
-        if model.scheme.last is not None:
-            d.n_ghost = model.scheme.last.n_total - model.scheme.last.n_fluid
+        d.set_a_fraction = checks.set_a_fraction
+        if checks.n_ghost is not None:
+            d.n_ghost = checks.n_ghost
 
     @staticmethod
     def _fail(model, cause: str, i: int, text: str) -> None:
@@ -100,46 +102,37 @@ class Watchdog:
                        f"{report.dt_acoustic:.3g} s; max|a| = {report.amax:.3g} m/s^2, "
                        f"max|u| = {report.umax:.3g} m/s at the step's start)")
 
-    def _limits(self, model, report, rho: np.ndarray) -> None:
-        s = model.state
+    def _limits(self, model, report, checks) -> None:
         w = model.cfg.watchdog
-        length, height = model.cfg.tank.length, model.cfg.tank.height
-        n = s.n
         crossed = report.crossed
         if crossed is not None and crossed.any():
             # beyond the safety net: still outside after the mirror (crossed by more than
-            # the tank), by more than watchdog.outside_distance
-            idx = np.flatnonzero(crossed)
-            xs, ys = s.x[idx], s.y[idx]
-            dist = np.hypot(np.maximum(np.maximum(-xs, xs - length), 0.0),
-                            np.maximum(np.maximum(-ys, ys - height), 0.0))
-            far = dist > w.outside_distance
-            if far.any():
-                j = int(np.argmax(dist))
-                self._fail(model, "outside", int(idx[j]),
-                           f"{int(far.sum())} particle(s) outside the tank after the wall "
-                           f"safety net, up to {dist[j]:.3g} m (watchdog.outside_distance = "
-                           f"{w.outside_distance:g} m)")
+            # the tank), by more than watchdog.outside_distance (only a particle that
+            # crossed can be outside: checks.outside counts them)
+            if checks.outside:
+                self._fail(model, "outside", checks.farthest,
+                           f"{checks.outside} particle(s) outside the tank after the wall "
+                           f"safety net, up to {checks.outside_max:.3g} m "
+                           f"(watchdog.outside_distance = {w.outside_distance:g} m)")
+            n = crossed.size
             if report.mirrored > w.reflected_fraction * n:
-                self._fail(model, "reflected", int(idx[0]),
+                self._fail(model, "reflected", int(np.flatnonzero(crossed)[0]),
                            f"{report.mirrored} of {n} particles crossed a wall in one step, "
                            f"more than watchdog.reflected_fraction = {w.reflected_fraction:g} "
                            f"of them; first")
         rho0 = model.cfg.fluid.density
         lo, hi = w.density_band
-        ratio = rho / rho0
-        bad = (ratio < lo) | (ratio > hi)
-        if bad.any():
-            i = int(np.argmax(np.where(bad, np.abs(ratio - 1.0), -1.0)))
+        if checks.density_outside:
+            i = checks.density_worst
+            rho = float(model.state.density[i])
             self._fail(model, "density", i,
-                       f"density {rho[i]:.6g} kg/m^3 = {ratio[i]:.4g} rho0 outside the watchdog "
-                       f"band watchdog.density_band = [{lo:g}, {hi:g}] rho0 ({int(bad.sum())} "
-                       f"particle(s))")
-        speed2 = s.u * s.u + s.v * s.v
-        i = int(np.argmax(speed2))
+                       f"density {rho:.6g} kg/m^3 = {rho / rho0:.4g} rho0 outside the watchdog "
+                       f"band watchdog.density_band = [{lo:g}, {hi:g}] rho0 "
+                       f"({checks.density_outside} particle(s))")
+        speed = math.sqrt(checks.speed2_max)
         c0 = model.derived.c0
-        if math.sqrt(speed2[i]) > w.max_speed_over_c0 * c0:
-            self._fail(model, "speed", i,
-                       f"max|u|/c0 = {math.sqrt(speed2[i]) / c0:.3g} above watchdog."
+        if speed > w.max_speed_over_c0 * c0:
+            self._fail(model, "speed", checks.fastest,
+                       f"max|u|/c0 = {speed / c0:.3g} above watchdog."
                        f"max_speed_over_c0 = {w.max_speed_over_c0:g} (|u| = "
-                       f"{math.sqrt(speed2[i]):.3g} m/s, c0 = {c0:.3g} m/s)")
+                       f"{speed:.3g} m/s, c0 = {c0:.3g} m/s)")

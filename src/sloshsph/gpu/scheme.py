@@ -1,9 +1,9 @@
 """One right-hand-side evaluation on the device (docs/method.md M1, M4-M12b, M16, M10b):
 the CUDA counterpart of schemes/csph.py's ``CSPH.rates`` for the default numerics.
 
-fluid fields (M1) -> ghosts (M11: count, prefix sum, fill) -> cells (gpu/cells.py) ->
-pass 1 (M4, M5, M10's gradient; at a step's first evaluation M16's surface indicator) ->
-the ghosts' Shepard sums and gradients -> pass 2 (M6/M7, M9, M10, M12b). A step's first
+fluid fields (M1) -> ghosts (M11: count, prefix sum, fill) -> cells (gpu/cells.py)
+(``neighbourhood``: also what the measurements, gpu/measure.py, sum over) -> pass 1 (M4,
+M5, M10's gradient; at a step's first evaluation M16's surface indicator) -> the ghosts' Shepard sums and gradients -> pass 2 (M6/M7, M9, M10, M12b). A step's first
 evaluation also gives M16's direction and M10b's mismatch. Every array stays on the
 device; the host learns the ghost count alone (one integer per evaluation).
 
@@ -42,6 +42,8 @@ class DeviceScheme:
         self.rho0, self.c0 = consts.rho0, consts.c0
         self.visc_coef, self.delta_coef = consts.visc_coef, consts.delta_coef
         self.kappa_max, self.kappa_filter = consts.kappa_max, consts.kappa_filter
+        self.kernel_kind = consts.kernel.kind  # the measurements' (gpu/measure.py)
+        self.support_factor = consts.kernel.support_factor
         self.w_dx = kernel_w(consts.kernel.kind, consts.dx, consts.h)
         self.c_lattice = lattice_shepard(consts.kernel.kind, consts.h, consts.dx)
         self.relax_volumes = consts.relax_volumes
@@ -75,14 +77,14 @@ class DeviceScheme:
         if self.cells.capacity < cap:
             self.cells.reserve(cap)
 
-    def evaluate(self, x, y, u, v, logj, frames, first: bool, du, dv, dl) -> None:
-        """(du/dt, dv/dt, d lnJ/dt) of the fluid state (device arrays) into (du, dv, dl);
-        ``frames`` each member's tank frame (bx, by, omega, alpha, px, py) of M12b, a
-        (members, 6) host array; ``first``: a step's first evaluation, which also leaves
-        M16's ``direction`` and M10b's ``mismatch``."""
+    def neighbourhood(self, x, y, u, v, logj, frames) -> None:
+        """The combined fluid + ghost arrays of the fluid state (device arrays) and their
+        cells: the fluid's fields (M1), the ghosts (M11: count, prefix sum, fill, with
+        each member's frame of M12b, ``frames`` a (members, 6) host array), the cell list
+        (gpu/cells.py). An evaluation's first part; the measurements' (gpu/measure.py)
+        whole neighbourhood."""
         nf = self.nf
         self.frames.copy_to_device(np.ascontiguousarray(frames, dtype=np.float64))
-        frame = self.frames
         passes.fluid_fields[launch(nf)](nf, x, y, u, v, logj, self.mass, self.dv0, self.rho0,
                                         self.c0, self.ax, self.ay, self.au, self.av, self.ap,
                                         self.arho, self.adv)
@@ -98,10 +100,19 @@ class DeviceScheme:
                                             self.av, self.ap, self.arho, self.adv)
         self.n_total = nt
         ghosts.fill_ghosts[launch(nf)](nf, self.per, self.image_offset, self.length, self.height,
-                                       self.support, frame, self.rho0, self.c0, self.parent,
-                                       self.kind, self.ax, self.ay, self.au, self.av, self.ap,
-                                       self.arho, self.adv, self.afx, self.afy)
+                                       self.support, self.frames, self.rho0, self.c0,
+                                       self.parent, self.kind, self.ax, self.ay, self.au,
+                                       self.av, self.ap, self.arho, self.adv, self.afx, self.afy)
         self.cells.build(self.ax, self.ay, nt, nf, self.per, self.parent)
+
+    def evaluate(self, x, y, u, v, logj, frames, first: bool, du, dv, dl) -> None:
+        """(du/dt, dv/dt, d lnJ/dt) of the fluid state (device arrays) into (du, dv, dl);
+        ``frames`` each member's tank frame (bx, by, omega, alpha, px, py) of M12b, a
+        (members, 6) host array; ``first``: a step's first evaluation, which also leaves
+        M16's ``direction`` and M10b's ``mismatch``."""
+        self.neighbourhood(x, y, u, v, logj, frames)
+        nf, nt, frame = self.nf, self.n_total, self.frames
+        ng = nt - nf
         start, order, grid, h = self.cells.start, self.cells.order, self.grid, self.h
         surface = bool(first)
         passes.moments[launch(nf)](nf, self.ax, self.ay, self.adv, self.arho, start, order,

@@ -25,6 +25,7 @@ from ..physics.eos import pressure_from_density
 from ..physics.neighbours import cell_permutation
 from ..physics.wall_loads import wall_loads, wall_nodes
 from ..schemes import get_scheme
+from .checks import ParticleChecks, particle_checks
 from .corrections import CONFIGURATION, STAGE, STEP, StepEnd, build_corrections
 from .initial import initial_state, tank_motion
 
@@ -224,6 +225,18 @@ class Model:
                 f"{int(bad.sum())} particles, first {i} near x = {s.x[i]:.4g}, y = {s.y[i]:.4g}",
                 cause="non_finite", t=self.t, step=self.steps, particle=i,
                 position=(float(s.x[i]), float(s.y[i])))
+
+    def particle_checks(self, band=None, outside_distance: float | None = None) -> ParticleChecks:
+        """The watchdog's numbers of the current state (model/checks.py): the density band
+        ``band`` (lo, hi) in rho0 and ``outside_distance`` (m), by default the
+        configuration's ``[watchdog]`` ones."""
+        w, t = self.cfg.watchdog, self.cfg.tank
+        last = self.scheme.last
+        return particle_checks(self.state, self.cfg.fluid.density,
+                               w.density_band if band is None else band,
+                               w.outside_distance if outside_distance is None else outside_distance,
+                               t.length, t.height, self.scheme.set_a,
+                               None if last is None else last.n_total - last.n_fluid)
 
     def locate(self, i: int) -> tuple[str, tuple[float, float]]:
         """Where particle i is, for a watchdog message: text and (x, y)."""
