@@ -52,9 +52,12 @@ def differences(a, b) -> dict:
     return out
 
 
-def compare(case: str, steps: int, kept: list | None = None) -> list[dict]:
+def compare(case: str, steps: int, kept: list | None = None,
+            measured: list | None = None) -> list[dict]:
     """Both models from the same start, step by step; the CUDA states (t, a copy of the
-    state and its snapshot after each step) appended to ``kept``."""
+    state and its snapshot after each step) appended to ``kept``; with ``measured``, the
+    device's measurements against the CPU's on its state (``measurements``) after each
+    of the first two steps (the next step must not see them)."""
     import copy
 
     from sloshsph.gpu.model import CudaModel
@@ -66,9 +69,98 @@ def compare(case: str, steps: int, kept: list | None = None) -> list[dict]:
         cpu.step(1.0)
         gpu.step(1.0)
         rows.append(dict(t=[cpu.t, gpu.t], n=cpu.state.n, **differences(cpu.state, gpu.state)))
+        if measured is not None and len(measured) < 2:
+            measured.append(measurements(cpu, gpu, cpu_cfg))
         if kept is not None:
             kept.append((gpu.t, copy.deepcopy(gpu.state), copy.deepcopy(gpu.snapshot())))
     return rows
+
+
+# M15's lines (both walls too) and M17's points on the side walls and the floor, wet and
+# dry (the depth is 0.06 m), for the small tank
+LINES = (0.0, 0.05, 0.1, 0.15, 0.2)
+POINTS = ((0.0, 0.01), (0.0, 0.05), (0.0, 0.09), (0.2, 0.03), (0.2, 0.085), (0.05, 0.0),
+          (0.1, 0.0), (0.17, 0.0))
+BAND = (0.9999, 1.0001)  # a band that the hydrostatic floor leaves: violators to name
+
+
+def _relative(a, b, scale) -> float:
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / (scale or 1.0))
+
+
+def _checks_differences(a, b) -> dict:
+    """Two ParticleChecks: their extremes' differences over the density's range or the
+    quantity's size, and each count and particle of both."""
+    scales = dict(rho_min=a.rho_max - a.rho_min, rho_max=a.rho_max - a.rho_min,
+                  speed2_max=a.speed2_max, outside_max=a.outside_max)
+    out = {f: _relative(getattr(a, f), getattr(b, f), scale) for f, scale in scales.items()}
+    for f in ("density_outside", "density_worst", "fastest", "non_finite",
+              "first_non_finite", "outside", "farthest"):
+        out[f] = [getattr(a, f), getattr(b, f)]
+    return out
+
+
+def measurements(cpu, gpu, cpu_cfg) -> dict:
+    """The device's M15 heights, M17 pressures (and Shepard sums), M18 loads and
+    ParticleChecks of ``gpu``'s state against a CPU model restored from its snapshot
+    (the same state), differences over each quantity's range or largest size; set A's
+    share against ``cpu``, which took the same steps; the ghost count against the
+    images of the state's particles within the support."""
+    from sloshsph.physics.ghosts import count_ghosts
+
+    twin = Model(cpu_cfg)
+    twin.restore(gpu.snapshot())
+    out = {}
+    h_cpu, h_gpu = twin.surface_heights(LINES), gpu.surface_heights(LINES)
+    out["heights"] = _relative(h_cpu, h_gpu, np.ptp(h_cpu))
+    xs, ys = np.array(POINTS).T
+    d = twin.derived
+    for name, radius in (("support", d.support), ("2dx", 2.0 * d.dx)):
+        p_cpu, c_cpu = twin.scheme.wall_pressure(xs, ys, radius)
+        p_gpu, c_gpu = gpu._batch.wall_pressure(gpu._slot, xs, ys, radius)
+        out[f"pressure_{name}"] = _relative(p_cpu, p_gpu, np.max(np.abs(p_cpu)))
+        out[f"shepard_{name}"] = _relative(c_cpu, c_gpu, np.max(np.abs(c_cpu)))
+        out[f"wet_{name}"] = [int(np.sum(p_cpu != 0.0)), int(np.sum(p_gpu != 0.0)),
+                              int(np.sum((p_cpu != 0.0) != (p_gpu != 0.0)))]
+    point = tuple(float(c) for c in cpu_cfg.pivot())
+    f_cpu, f_gpu = np.array(twin.wall_loads(d.support, point)), np.array(
+        gpu.wall_loads(d.support, point))
+    out["forces"] = _relative(f_cpu[:2], f_gpu[:2], np.max(np.abs(f_cpu[:2])))
+    out["moment"] = _relative(f_cpu[2], f_gpu[2], abs(f_cpu[2]))
+    a, b = twin.particle_checks(BAND), gpu.particle_checks(BAND)
+    out["checks"] = _checks_differences(a, b)
+    out["set_a"] = [cpu.particle_checks().set_a_fraction, b.set_a_fraction]
+    s = twin.state
+    t = cpu_cfg.tank
+    out["ghosts"] = [int(count_ghosts(s.x, s.y, t.length, t.height, d.support)), b.n_ghost,
+                     gpu._batch.device.n_total - gpu._batch.device.nf]
+    return out
+
+
+def hand_made(snapshot) -> dict:
+    """The ParticleChecks of a state made to fail each check (one particle beyond the
+    left wall, one above the lid, one fast, one too light) and of one with a NaN, on
+    each device."""
+    from sloshsph.gpu.model import CudaModel
+
+    cpu_cfg, gpu_cfg = configs("sway")
+    cpu, gpu = Model(cpu_cfg), CudaModel(gpu_cfg)
+    out = {}
+    arrays = {k: np.array(v) for k, v in snapshot["arrays"].items()}
+    arrays["x"][3] = -0.004
+    arrays["y"][7] = 0.1 + 0.003
+    arrays["u"][9] = 2.0
+    arrays["logj"][11] = 0.02
+    for name in ("failing", "nan"):
+        if name == "nan":
+            arrays["v"][13] = np.nan
+            arrays["logj"][20] = np.inf
+        snap = dict(snapshot, arrays=arrays)
+        cpu.restore(snap)
+        gpu.restore(snap)
+        a, b = cpu.particle_checks(BAND, 0.001), gpu.particle_checks(BAND, 0.001)
+        out[name] = _checks_differences(a, b)
+    return out
 
 
 def checkpoints(kept: list) -> dict:
@@ -115,24 +207,54 @@ def batch(kept: list) -> list[dict]:
     return rows
 
 
+RUN = {"run.duration": 0.005, "probes.interval": 0.0025, "pressure.points": [[0.0, 0.03]],
+       "pressure.interval": 0.0025, "pressure.loads": True, "output.snapshot_interval": 0.0,
+       "checkpoint.interval": 0.0025, "checkpoint.wall_interval": 0.0}
+
+
 def runs(folder) -> dict:
-    """The same short run through the driver (watchdog, probes, checkpoints, summary) on
-    each device: the probes' largest difference over their range, and each status."""
+    """The same short run through the driver (watchdog, probes, a pressure sensor, loads,
+    a checkpoint mid-way, summary) on each device: each output's largest difference over
+    its range, each status; on the device, how many times the state came to the host
+    (``DeviceBatch.arrays``) against the checkpoints written, the states they hold (the
+    final one may repeat the last) and the steps."""
     from pathlib import Path
 
     import sloshsph
+    from sloshsph.driver import checkpointer
+    from sloshsph.gpu.batch import DeviceBatch
+
+    calls = {"arrays": 0, "checkpoints": 0}
+    checkpointed = set()  # the steps whose states a checkpoint holds
+
+    def counted(name, fn):
+        def wrapper(*args, **kwargs):
+            calls[name] += 1
+            if name == "checkpoints":
+                checkpointed.add(args[1].steps)  # write_checkpoint(folder, sim, ...)
+            return fn(*args, **kwargs)
+        return wrapper
 
     out = {}
-    etas = []
+    outputs = []
     for device in ("cpu", "cuda"):
-        # one step (M14's, stretched to land) between the two samples
-        cpu_cfg, gpu_cfg = configs("sway", **{"run.duration": 0.0025, "probes.interval": 0.0025})
+        # one step (M14's, stretched to land) between two samples
+        cpu_cfg, gpu_cfg = configs("sway", **RUN)
         cfg = cpu_cfg if device == "cpu" else gpu_cfg
+        if device == "cuda":
+            DeviceBatch.arrays = counted("arrays", DeviceBatch.arrays)
+            checkpointer.write_checkpoint = counted("checkpoints", checkpointer.write_checkpoint)
         handle = sloshsph.run(cfg, out=Path(folder) / device, quiet=True, plot=False)
-        out[device] = json.loads((Path(folder) / device / "summary.json").read_text())["status"]
-        etas.append(np.asarray(handle.probes["eta"]))
-    out["eta"] = float(np.max(np.abs(etas[0] - etas[1])) / (np.ptp(etas[0]) or 1.0))
-    out["samples"] = int(etas[0].shape[-1])
+        summary = json.loads((Path(folder) / device / "summary.json").read_text())
+        out[device] = summary["status"]
+        outputs.append(dict(eta=np.asarray(handle.probes["eta"]),
+                            p=np.asarray(handle.pressure["p"]),
+                            loads=np.stack([np.asarray(handle.loads[k]) for k in
+                                            ("fx", "fy", "moment")])))
+    for k, a in outputs[0].items():
+        out[k] = float(np.max(np.abs(a - outputs[1][k])) / (np.ptp(a) or 1.0))
+    out["samples"] = int(outputs[0]["eta"].shape[-1])
+    out["copies"] = dict(calls, states=len(checkpointed), steps=summary["steps"])
     return out
 
 
@@ -180,8 +302,11 @@ def main(argv: list[str]) -> None:
 
     steps = int(argv[0]) if argv else 3
     kept: list = []
-    result = {"sway": compare("sway", steps, kept), "roll": compare("roll", 2),
-              "off": compare("off", 1)}
+    measured = {"sway": [], "roll": []}
+    result = {"sway": compare("sway", steps, kept, measured["sway"]),
+              "roll": compare("roll", 2, measured=measured["roll"]), "off": compare("off", 1)}
+    result["measured"] = measured
+    result["hand_made"] = hand_made(kept[0][2])
     result["checkpoint"] = checkpoints(kept)
     result["batch"] = batch(kept[:2])
     result["walls"] = walls()

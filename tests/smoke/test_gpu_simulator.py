@@ -1,8 +1,10 @@
 """run.device = "cuda" against the CPU in numba's CUDA simulator (no GPU needed): the
-state of every particle after each step, a checkpoint of each device continued on the
-other, a short run through the driver (watchdog, probes, summary), a batch of two
-members against each run alone, and the wall contact and safety net particle by
-particle. The simulator
+state of every particle after each step, the device's measurements (M15, M17, M18) and
+watchdog checks against the CPU's on the same state, a checkpoint of each device
+continued on the other, a short run through the driver (watchdog, probes, sensors,
+loads, checkpoints, summary) that copies the state back only for its checkpoints, a
+batch of two members against each run alone, and the wall contact and safety net
+particle by particle. The simulator
 must be chosen before numba is imported, so tests/gpu_sim.py runs in a child process
 (about 30 s of CPU time: the simulator makes a Python thread of every GPU thread)."""
 
@@ -52,9 +54,65 @@ def test_a_checkpoint_continues_on_the_other_device(simulated, direction):
 
 
 def test_a_run_through_the_driver_writes_the_cpus_probes(simulated):
+    # probes, the pressure sensor and the loads measured on the device
     run = simulated["run"]
     assert run["cpu"] == run["cuda"] == "completed"
-    assert run["samples"] >= 2 and run["eta"] < RTOL, run
+    assert run["samples"] >= 3 and run["eta"] < RTOL, run
+    assert run["p"] < RTOL and run["loads"] < RTOL, run
+
+
+def test_a_run_through_the_driver_copies_the_state_only_for_checkpoints(simulated):
+    # the watchdog and the measurements read the device: the state comes to the host once
+    # per state a checkpoint holds (every 0.0025 s; the final one repeats the last), not
+    # once per step
+    copies = simulated["run"]["copies"]
+    assert copies["checkpoints"] >= 2 and copies["steps"] > copies["states"] >= 2, copies
+    assert copies["arrays"] == copies["states"], copies
+
+
+@pytest.mark.parametrize("case", ["sway", "roll"])
+def test_the_device_measures_what_the_cpu_measures_on_the_same_state(simulated, case):
+    # M15 heights, M17 pressures at wet and dry wall points (and their Shepard sums) at
+    # two radii, M18 loads: to round-off of each quantity's range or size
+    rows = simulated["measured"][case]
+    assert len(rows) == 2
+    for step, row in enumerate(rows, 1):
+        for radius in ("support", "2dx"):
+            cpu_wet, gpu_wet, differ = row[f"wet_{radius}"]
+            assert 0 < cpu_wet < 8 and differ == 0, (step, radius, row)  # wet and dry
+        worst = {k: row[k] for k in ("heights", "pressure_support", "shepard_support",
+                                     "pressure_2dx", "shepard_2dx", "forces", "moment")}
+        assert max(worst.values()) < RTOL, (step, worst)
+    print(case, [{k: f"{r[k]:.1e}" for k in worst} for r in rows])
+
+
+def _same_checks(checks, extremes=("rho_min", "rho_max", "speed2_max", "outside_max")):
+    for f in extremes:
+        assert checks[f] < RTOL, (f, checks)
+    for f in ("density_outside", "density_worst", "fastest", "non_finite",
+              "first_non_finite", "outside", "farthest"):
+        assert checks[f][0] == checks[f][1], (f, checks)
+
+
+@pytest.mark.parametrize("case", ["sway", "roll"])
+def test_the_devices_watchdog_checks_are_the_cpus(simulated, case):
+    for row in simulated["measured"][case]:
+        checks = row["checks"]
+        _same_checks(checks)
+        assert checks["density_outside"][0] > 0 and checks["density_worst"][0] >= 0, checks
+        assert row["set_a"][0] == row["set_a"][1], row
+        # the ghosts of the measurement's neighbourhood: the images within the support
+        assert row["ghosts"][0] == row["ghosts"][1] == row["ghosts"][2] > 0, row
+
+
+def test_the_devices_checks_name_the_cpus_particles_on_a_failing_state(simulated):
+    # one particle beyond a wall, one above the lid, one fast, one too light; then a NaN
+    failing, nan = simulated["hand_made"]["failing"], simulated["hand_made"]["nan"]
+    _same_checks(failing)
+    assert failing["outside"][0] == 2 and failing["farthest"][0] == 3, failing
+    assert failing["fastest"][0] == 9 and failing["density_worst"][0] == 11, failing
+    # with non-finite values only their count and first particle are asked for
+    assert nan["non_finite"] == [2, 2] and nan["first_non_finite"] == [13, 13], nan
 
 
 def test_a_batch_of_two_is_two_runs_alone(simulated):

@@ -25,7 +25,7 @@ from ..integrators.timestep import steps_to_land
 from ..model import Model, StepReport
 from ..model.corrections import SafetyNet, Shift, VolumeRelaxation, WallHold
 from ..physics.shifting import shift_scale
-from . import ghosts, stepping
+from . import ghosts, measure, stepping
 from .cells import launch
 from .scheme import DeviceScheme
 
@@ -93,6 +93,12 @@ class DeviceBatch:
         self.sq = cuda.device_array(n)
         self.crossed = cuda.device_array(n, dtype=np.bool_)
         self.counts = cuda.device_array((self.m, 3), dtype=np.int64)
+        # the current buffer's version (one more at each step and upload): the
+        # measurements' neighbourhood is built once per version, the checks kept per version
+        self.version = 0
+        self._measured = -1
+        self._reduction = measure.ParticleReduction(per)
+        self._checked: tuple | None = None
 
     # -- the state -------------------------------------------------------------------------
     def _span(self, m: int) -> slice:
@@ -117,6 +123,36 @@ class DeviceBatch:
         if hold is not None:
             self.logj_hold[span].copy_to_device(
                 np.ascontiguousarray(hold.logj_hold, dtype=np.float64))
+        self.version += 1
+
+    # -- measurements of the current buffer (gpu/measure.py) ------------------------------
+    def _neighbourhood(self) -> DeviceScheme:
+        """The device scheme with the ghosts and cells of the current buffer, each member
+        at its own clock's frame (``members[m].t``), built at most once per version."""
+        if self._measured != self.version:
+            frames = np.array([tuple(mb.motion.frame(mb.t)) for mb in self.members])
+            self.device.neighbourhood(*self.buffers[self.cur], frames)
+            self._measured = self.version
+        return self.device
+
+    def surface_heights(self, m: int, xs, step: float) -> np.ndarray:
+        """M15: member m's free-surface height (m) at each x of ``xs``, the Shepard sum
+        sampled every ``step`` (m)."""
+        return measure.surface_heights(self._neighbourhood(), m, xs, step)
+
+    def wall_pressure(self, m: int, xs, ys, radius: float):
+        """M17: member m's gauge pressure (Pa, 0 where dry) at the wall points (xs, ys)
+        averaged over ``radius`` (m), and the Shepard sums there."""
+        return measure.wall_pressure(self._neighbourhood(), m, xs, ys, radius)
+
+    def checks(self, m: int, band, outside_distance: float):
+        """The watchdog's ParticleChecks of member m (model/checks.py): set A of the last
+        evaluation, the ghost count of the last neighbourhood; kept until the next step."""
+        key = (self.version, m, tuple(band), float(outside_distance))
+        if self._checked is None or self._checked[0] != key:
+            self._checked = key, self._reduction(m, self.buffers[self.cur], self.device,
+                                                 band, outside_distance)
+        return self._checked[1]
 
     # -- one step ----------------------------------------------------------------------------
     def _rates(self, ts, st, k, first: bool = False) -> None:
@@ -188,6 +224,7 @@ class DeviceBatch:
             factor = cuda.to_device(1.0 - np.exp(-dt_arr / self.tau))
             stepping.relax_volumes[launch(n)](n, per, out[4], self.device.mismatch, factor)
         self.cur = 1 - self.cur
+        self.version += 1
         dt_acoustic = courant * d.h / d.c0
         ratio = mb0.cfg.watchdog.dt_min_ratio
         steps = []

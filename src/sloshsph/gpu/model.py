@@ -3,9 +3,10 @@
 The same step as ``model.Model`` (docs/method.md M14), done on the device by a batch of
 one (gpu/batch.py), its state kept there across steps. The host sees scalars per step
 (max|u|, max|a|, the ghost count, the safety net's counts) and copies the state back
-only when asked: ``state`` (the watchdog, the outputs, a checkpoint) copies it on first
-use after a step.
-The measurements (M15 probes, M17 sensors, M18 loads) run the CPU's code on that copy.
+only when asked: ``state`` (particle snapshots, a checkpoint, a failure's message)
+copies it on first use after a step. The measurements (M15 probes, M17 sensors; M18's
+loads from M17 at the wall nodes) and the watchdog's checks are made on the device
+(gpu/measure.py), through the batch: ``self._batch`` at member ``self._slot``.
 
 It is a ``Model``: the configuration, the motion, the initial state, the corrections'
 constants and every method that only reads the state are the CPU model's.
@@ -29,8 +30,9 @@ class _Last:
 
 
 class HostScheme:
-    """``model.scheme`` of a CudaModel: the CPU scheme (``CSPH``: its constants, the
-    measurements on the host copy of the state), with the device's set A and counts."""
+    """``model.scheme`` of a CudaModel: the CPU scheme (``CSPH``: its constants), with
+    the device's set A (copied when read: the watchdog takes its share from the device's
+    checks instead) and counts."""
 
     def __init__(self, cpu, device: DeviceScheme):
         self._cpu, self._device = cpu, device
@@ -56,6 +58,7 @@ class CudaModel(Model):
         self._host = None
         self._stale = False
         self._previous = None
+        self._slot = 0  # this model's member of the batch
         super().__init__(cfg)
         self._batch = DeviceBatch([self])
         self.scheme = HostScheme(self.scheme, self._batch.device)
@@ -99,6 +102,32 @@ class CudaModel(Model):
         self.t, self.dt, self.last_step = s.t, s.dt, s.report
         self.steps = steps + 1
         self._fresh_neighbourhood = False
+
+    # -- the watchdog's checks and the measurements, on the device ----------------------------
+    def particle_checks(self, band=None, outside_distance: float | None = None):
+        """``Model.particle_checks`` reduced on the device (gpu/measure.py)."""
+        w = self.cfg.watchdog
+        return self._batch.checks(self._slot, w.density_band if band is None else band,
+                                  w.outside_distance if outside_distance is None
+                                  else outside_distance)
+
+    def raise_non_finite(self, *extra) -> None:
+        """``Model.raise_non_finite``, the state copied to the host only where the device's
+        checks (or ``extra``, host arrays) found a non-finite value."""
+        if extra or self.particle_checks().non_finite:
+            super().raise_non_finite(*extra)
+
+    def surface_heights(self, xs: np.ndarray) -> np.ndarray:
+        """M15 on the device: free-surface height (m above the floor) at each x."""
+        return self._batch.surface_heights(self._slot, np.asarray(xs, float),
+                                           0.5 * self.derived.dx)
+
+    def wall_pressure(self, xs: np.ndarray, ys: np.ndarray, radius: float) -> np.ndarray:
+        """M17 on the device: gauge pressure (Pa) at wall points (xs, ys) averaged over
+        ``radius`` (m), 0 where dry (``Model.wall_loads`` integrates it on the host)."""
+        p, _ = self._batch.wall_pressure(self._slot, np.asarray(xs, float),
+                                         np.asarray(ys, float), radius)
+        return p
 
     def describe(self) -> list[str]:
         """``Model.describe`` and the device."""
