@@ -3,8 +3,9 @@ the CUDA counterpart of schemes/csph.py's ``CSPH.rates`` for the default numeric
 
 fluid fields (M1) -> ghosts (M11: count, prefix sum, fill) -> cells (gpu/cells.py)
 (``neighbourhood``: also what the measurements, gpu/measure.py, sum over) -> pass 1 (M4,
-M5, M10's gradient; at a step's first evaluation M16's surface indicator) -> the ghosts' Shepard sums and gradients -> pass 2 (M6/M7, M9, M10, M12b). A step's first
-evaluation also gives M16's direction and M10b's mismatch. Every array stays on the
+M5, M10's gradient; at a step's first evaluation M16's surface indicator) -> the ghosts'
+Shepard sums and gradients -> pass 2 (M6/M7, M9, M10, M12b). A step's first evaluation
+also gives M16's direction and M10b's mismatch. Every array stays on the
 device; the host learns the ghost count alone (one integer per evaluation).
 
 Members of a batch (``members`` > 1: tanks of the same geometry and particle count, e.g.
