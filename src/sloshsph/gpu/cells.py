@@ -40,6 +40,17 @@ def cell_of(px, py, xmin, ymin, size, ncx, ncy):
     return cx, cy
 
 
+@device
+def member_cells(m, px, py, grid, reach):
+    """(ix0, ix1, iy0, iy1, base): the cells within ``reach`` cells of the point (px, py)
+    in member m's block, cell (iy, ix) being base + iy ncx + ix; ``grid`` = (xmin, ymin,
+    size, ncx, ncy, fluid particles per member)."""
+    xmin, ymin, size, ncx, ncy, _ = grid
+    cx, cy = cell_of(px, py, xmin, ymin, size, ncx, ncy)
+    return (max(cx - reach, 0), min(cx + reach + 1, ncx), max(cy - reach, 0),
+            min(cy + reach + 1, ncy), m * ncx * ncy)
+
+
 @cuda.jit
 def fill_int(a, n, value):
     k = cuda.grid(1)

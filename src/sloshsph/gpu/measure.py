@@ -21,7 +21,7 @@ from numba import cuda
 
 from ..model.checks import ParticleChecks
 from ..physics.wall_pressure import WET_SHEPARD
-from .cells import cell_of, launch
+from .cells import launch, member_cells
 from .kernels import device, frame_force, kernel_w
 
 #: M15: the Shepard sum below which a point of a vertical line is above the surface
@@ -29,19 +29,9 @@ SURFACE_SHEPARD = 0.5
 
 
 @device
-def _member_cells(m, px, py, grid, reach):
-    """(ix0, ix1, iy0, iy1, base): the cells within ``reach`` cells of the point (px, py)
-    in member m's block (cell iy, ix is base + iy ncx + ix); ``grid`` as passes.py's."""
-    xmin, ymin, size, ncx, ncy, _ = grid
-    cx, cy = cell_of(px, py, xmin, ymin, size, ncx, ncy)
-    return (max(cx - reach, 0), min(cx + reach + 1, ncx), max(cy - reach, 0),
-            min(cy + reach + 1, ncy), m * ncx * ncy)
-
-
-@device
 def _shepard_at(m, px, py, x, y, dv, h, r2max, kind, start, order, grid):
     """M4's c = sum_j W(x - x_j) dV_j at (px, py) over member m's particles."""
-    ix0, ix1, iy0, iy1, base = _member_cells(m, px, py, grid, 1)
+    ix0, ix1, iy0, iy1, base = member_cells(m, px, py, grid, 1)
     s = 0.0
     for iy in range(iy0, iy1):
         for ix in range(ix0, ix1):
@@ -109,7 +99,7 @@ def sensor_pressures(m0, n_points, n_members, px, py, radius, support_factor, ki
     ox, oy = frames[m, 4], frames[m, 5]
     c = 0.0
     s = 0.0
-    ix0, ix1, iy0, iy1, base = _member_cells(m, sx, sy, grid, reach)
+    ix0, ix1, iy0, iy1, base = member_cells(m, sx, sy, grid, reach)
     for iy in range(iy0, iy1):
         for ix in range(ix0, ix1):
             cell = base + iy * grid[3] + ix

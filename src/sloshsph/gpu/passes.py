@@ -16,7 +16,7 @@ from numba import cuda
 
 from ..physics.kernels import GAUSSIAN
 from ..physics.shifting import CLUSTER_R, LAMBDA_ISOLATED, LAMBDA_SURFACE
-from .cells import cell_of
+from .cells import member_cells
 from .kernels import (condition_number, delta_psi, device, frame_force, kernel_from_pair, kernel_pair,
                       mls_weight, pressure_from_density, sym2_min_eigenvalue, sym3_inverse,
                       viscosity_pi)
@@ -27,10 +27,7 @@ def cell_range(i, xi, yi, grid):
     """The cells (ix0, ix1, iy0, iy1) to visit around fluid particle i at (xi, yi), and
     the first cell of its member's block (cell iy, ix is base + iy ncx + ix); ``grid`` =
     (xmin, ymin, size, ncx, ncy, fluid particles per member)."""
-    xmin, ymin, size, ncx, ncy, per = grid
-    cx, cy = cell_of(xi, yi, xmin, ymin, size, ncx, ncy)
-    return (max(cx - 1, 0), min(cx + 2, ncx), max(cy - 1, 0), min(cy + 2, ncy),
-            (i // per) * ncx * ncy)
+    return member_cells(i // grid[5], xi, yi, grid, 1)
 
 
 @device
