@@ -137,13 +137,27 @@ def measurements(cpu, gpu, cpu_cfg) -> dict:
     return out
 
 
+def _watchdog_stop(model):
+    """(cause, particle, message) of the watchdog's stop on the model's state, or None."""
+    from types import SimpleNamespace
+
+    from sloshsph.driver.watchdog import Watchdog
+    from sloshsph.errors import SimulationError
+
+    try:
+        Watchdog()(SimpleNamespace(model=model))
+    except SimulationError as e:
+        return [e.cause, e.particle, str(e)]
+    return None
+
+
 def hand_made(snapshot) -> dict:
     """The ParticleChecks of a state made to fail each check (one particle beyond the
     left wall, one above the lid, one fast, one too light) and of one with a NaN, on
-    each device."""
+    each device, and the watchdog's stop on each (a band of 1 % about rho0)."""
     from sloshsph.gpu.model import CudaModel
 
-    cpu_cfg, gpu_cfg = configs("sway")
+    cpu_cfg, gpu_cfg = configs("sway", **{"watchdog.density_band": [0.99, 1.01]})
     cpu, gpu = Model(cpu_cfg), CudaModel(gpu_cfg)
     out = {}
     arrays = {k: np.array(v) for k, v in snapshot["arrays"].items()}
@@ -159,7 +173,8 @@ def hand_made(snapshot) -> dict:
         cpu.restore(snap)
         gpu.restore(snap)
         a, b = cpu.particle_checks(BAND, 0.001), gpu.particle_checks(BAND, 0.001)
-        out[name] = _checks_differences(a, b)
+        out[name] = dict(_checks_differences(a, b),
+                         watchdog=[_watchdog_stop(cpu), _watchdog_stop(gpu)])
     return out
 
 

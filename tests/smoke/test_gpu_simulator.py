@@ -113,6 +113,10 @@ def test_the_devices_checks_name_the_cpus_particles_on_a_failing_state(simulated
     assert failing["fastest"][0] == 9 and failing["density_worst"][0] == 11, failing
     # with non-finite values only their count and first particle are asked for
     assert nan["non_finite"] == [2, 2] and nan["first_non_finite"] == [13, 13], nan
+    # the watchdog's stop on each device: the same cause, particle and message
+    for state, cause, particle in ((failing, "density", 11), (nan, "non_finite", 13)):
+        cpu, gpu = state["watchdog"]
+        assert cpu == gpu and cpu[:2] == [cause, particle], state["watchdog"]
 
 
 def test_a_batch_of_two_is_two_runs_alone(simulated):
