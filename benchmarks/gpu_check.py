@@ -7,7 +7,9 @@ Needs numba and numba-cuda (no package index: nothing is installed). In order:
 
 1. what is there: numba, numba.cuda, the device (or why not);
 2. correctness: C47 at 6 per depth over 0.2 s on the CPU and on the GPU, step by step,
-   the largest difference of each field over its range (round-off: expect ~1e-13);
+   the largest difference of each field over its range (round-off: expect ~1e-13); then
+   the device's probes, loads and watchdog checks (gpu/measure.py) against the CPU's on
+   the GPU's final state;
 3. per-step times (median over a few seconds, after a warm-up step that compiles) of the
    GPU at about 6,700 particles (C47 at 20 per depth), 1e5 and 1e6 (C47 at 78 and 245
    per depth), and of the CPU with ``--threads`` (16) threads at the same sizes;
@@ -113,7 +115,35 @@ def correctness(tiny, threads):
         for f in FIELDS:
             p, q = getattr(a, f), getattr(b, f)
             worst[f] = max(worst[f], float(np.max(np.abs(p - q)) / (np.ptp(p) or 1.0)))
-    return dict(n=cpu.state.n, steps=cpu.steps, t=(cpu.t, gpu.t), worst=worst)
+    return dict(n=cpu.state.n, steps=cpu.steps, t=(cpu.t, gpu.t), worst=worst,
+                **measurements(gpu, tiny, threads))
+
+
+def measurements(gpu, tiny, threads):
+    """The device's measurements and watchdog checks (gpu/measure.py) of ``gpu``'s state
+    against the CPU's on the same state: M15 at the probes and M18's loads, the largest
+    difference over their range or size (``measured``), and whether the checks name the
+    same particles with extremes within TOLERANCE (``checks``)."""
+    import numpy as np
+
+    twin = model(CHECK_PPD, "cpu", tiny, threads)
+    twin.restore(gpu.snapshot())
+    xs = np.asarray(twin.cfg.probes.x, float)
+    h_cpu, h_gpu = twin.surface_heights(xs), gpu.surface_heights(xs)
+    point = tuple(float(c) for c in twin.cfg.pivot())
+    radius = twin.derived.support
+    f_cpu = np.array(twin.wall_loads(radius, point))
+    f_gpu = np.array(gpu.wall_loads(radius, point))
+    measured = max(float(np.max(np.abs(h_cpu - h_gpu)) / (np.ptp(h_cpu) or 1.0)),
+                   float(np.max(np.abs(f_cpu - f_gpu)) / (np.max(np.abs(f_cpu)) or 1.0)))
+    a, b = twin.particle_checks(), gpu.particle_checks()
+    rho_range = (a.rho_max - a.rho_min) or 1.0
+    same = all(getattr(a, f) == getattr(b, f) for f in
+               ("density_outside", "density_worst", "fastest", "non_finite", "outside"))
+    close = (abs(a.rho_min - b.rho_min) < TOLERANCE * rho_range
+             and abs(a.rho_max - b.rho_max) < TOLERANCE * rho_range
+             and abs(a.speed2_max - b.speed2_max) <= TOLERANCE * a.speed2_max)
+    return dict(measured=measured, checks=same and close)
 
 
 def timed(step, tiny, seconds):
@@ -168,11 +198,14 @@ def main(argv=None) -> int:
     if usable:
         try:
             c = correctness(args.tiny, args.threads)
-            ok = max(c["worst"].values()) < TOLERANCE and c["t"][0] == c["t"][1]
+            ok = (max(c["worst"].values()) < TOLERANCE and c["t"][0] == c["t"][1]
+                  and c["measured"] < TOLERANCE and c["checks"])
             failed = not ok
             text = " ".join(f"{f} {v:.1e}" for f, v in c["worst"].items())
             print(f"correctness: {c['n']} particles, {c['steps']} steps to t = {c['t'][0]:.4g}"
-                  f" s: max |gpu - cpu| / range {text}: {'ok' if ok else 'FAILED'}", flush=True)
+                  f" s: max |gpu - cpu| / range {text}; probes and loads {c['measured']:.1e},"
+                  f" watchdog checks {'the same' if c['checks'] else 'DIFFER'}: "
+                  f"{'ok' if ok else 'FAILED'}", flush=True)
             rows.append(("correctness", "cuda vs cpu", c["n"], "-", "-",
                          f"{'ok' if ok else 'FAILED'} (worst {max(c['worst'].values()):.1e})"))
         except Exception as e:  # noqa: BLE001  (report and go on with the timings)
