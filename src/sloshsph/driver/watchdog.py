@@ -50,7 +50,8 @@ class Diagnostics:
 
 class Watchdog:
     """Callback after every step: checks the model's state against the ``[watchdog]``
-    limits (raising SimulationError) and updates ``diagnostics``."""
+    limits (raising SimulationError) and updates ``diagnostics``, from the few numbers of
+    ``model.particle_checks()`` (a model on a GPU reduces them there)."""
 
     def __init__(self, diagnostics: Diagnostics | None = None):
         self.diagnostics = Diagnostics() if diagnostics is None else diagnostics

@@ -66,7 +66,8 @@ class Model:
     and the clock ``t``, ``steps``, ``dt``.
 
     ``step(t_limit)`` advances one step; ``surface_heights``, ``wall_pressure``,
-    ``wall_loads`` and ``pressure`` measure the current state; ``snapshot``/``restore`` carry it across a checkpoint.
+    ``wall_loads`` and ``pressure`` measure the current state, ``particle_checks`` gives
+    the watchdog's numbers of it; ``snapshot``/``restore`` carry it across a checkpoint.
     """
 
     has_particles = True  # the watchdog's particle checks and particles.nc apply
