@@ -23,8 +23,11 @@ install: $(VENV)/.run-deps
 run: $(VENV)/.run-deps
 	$(BIN)/sloshsph run --overwrite
 
+# two pytest workers (pytest-xdist), each module on one worker so that a module's shared
+# fixture (a long run) is computed once; TEST_WORKERS=0 runs in this process alone
+TEST_WORKERS ?= 2
 test: $(VENV)/.test-deps
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadscope)
 
 # the validation and conservation tiers against variants measured as worse (tests/mutants.py):
 # per variant the first failing test, or NOT CAUGHT; a tier run per variant (scripts/mutants.py)
