@@ -15,12 +15,14 @@ MODELS = {PARTICLES: Model, DEPTH_AVERAGED: DepthAveragedModel}
 def make_model(cfg):
     """The model that runs ``cfg``: ``Model`` for a particle scheme, ``DepthAveragedModel``
     for "swe" and "sgn", ``CudaModel`` for run.device = "cuda" (ConfigError naming
-    run.device where no CUDA device can be used)."""
+    run.device where no CUDA device can be used), a member of this thread's device pool
+    if it has one (gpu/pool.py)."""
     if cfg.run.device == "cuda":
         require_device(cfg)
         from ..gpu import CudaModel
+        from ..gpu.pool import current_pool
 
-        return CudaModel(cfg)
+        return CudaModel(cfg, pool=current_pool())
     return MODELS[family(cfg.numerics.scheme)](cfg)
 
 

@@ -3,8 +3,10 @@ method.md M14: RK4 with the dynamic step from the first stage; M11b's hold at ev
 stage; after the step M16's shift, the safety net with M11b's stop, M10b's relaxation)
 for members of one tank geometry and particle count at once, each with its own motion,
 state, clock and step size, the member an extra index of one set of launches
-(gpu/scheme.py). ``CudaModel`` is a batch of one; ``CudaBatch`` runs several (an
-ensemble's members) outside the driver.
+(gpu/scheme.py). ``CudaModel`` is a batch of one, or a member of a pool's batch
+(gpu/pool.py: runs of the driver stepped together); ``CudaBatch`` runs several (an
+ensemble's members) outside the driver. A member whose rates are not finite fails alone:
+its step is ``NonFinite`` and its state stays where the step started.
 
 The state lives in two buffers that take turns: the one a step starts from stays the
 "before" state of a failure until the next step. Per step the host learns each member's
@@ -39,6 +41,16 @@ class MemberStep:
     report: StepReport
     dt: float
     t: float
+
+
+@dataclass
+class NonFinite:
+    """A member's step that could not be taken: its rates at ``t`` are not finite (the
+    accelerations ``du``, ``dv`` on the host, for naming the particle)."""
+
+    t: float
+    du: np.ndarray
+    dv: np.ndarray
 
 
 def _constants(model) -> tuple:
@@ -135,10 +147,20 @@ class DeviceBatch:
         return [math.sqrt(stepping.largest(self.sq[self._span(m)], init=0.0))
                 for m in range(self.m)]
 
-    def step(self, t_limits, on_non_finite=None) -> list[MemberStep]:
-        """One step of each member's own size (M14), member m not beyond t_limits[m].
-        Non-finite rates call ``on_non_finite(m, du, dv)`` (host arrays) if given, else
-        raise SimulationError naming the member."""
+    def set_a(self, m: int) -> np.ndarray:
+        """Member m's set A (M16) of the last evaluation, on the host."""
+        return self.device.set_a[self._span(m)].copy_to_host()
+
+    def ghosts(self, m: int) -> int:
+        """How many ghosts member m had at the last evaluation."""
+        offset = self.device.image_offset
+        lo, hi = m * self.per, (m + 1) * self.per
+        return int(offset[hi:hi + 1].copy_to_host()[0] - offset[lo:lo + 1].copy_to_host()[0])
+
+    def step(self, t_limits) -> list:
+        """One step of each member's own size (M14), member m not beyond t_limits[m]:
+        member m's MemberStep, or NonFinite where its rates are not finite (that member
+        alone: its step has size 0 and its state stays the step's start)."""
         n, per = self.n, self.per
         mb0 = self.members[0]
         d, courant = mb0.derived, mb0._courant
@@ -148,14 +170,19 @@ class DeviceBatch:
         k1, k2, k3, k4 = self.k
         self._rates(ts, st, k1, first=True)
         amax = self._largest_norms(k1[2], k1[3])
-        dts, ends, dyn = [], [], []
+        dts, ends, dyn, failed = [], [], [], {}
         for m in range(self.m):
             if not (math.isfinite(umax[m]) and math.isfinite(amax[m])):
-                du, dv = k1[2][self._span(m)].copy_to_host(), k1[3][self._span(m)].copy_to_host()
-                if on_non_finite is not None:
-                    on_non_finite(m, du, dv)
-                raise SimulationError(f"non-finite rates in member {m} at t = {ts[m]:.6g} s",
-                                      cause="non_finite", t=ts[m])
+                span = self._span(m)
+                failed[m] = NonFinite(ts[m], k1[2][span].copy_to_host(),
+                                      k1[3][span].copy_to_host())
+                for q in range(5):  # its stages then evaluate at its start: finite positions
+                    k1[q][span].copy_to_device(np.zeros(per))
+                umax[m] = 0.0
+                dyn.append(math.inf)
+                dts.append(0.0)
+                ends.append(ts[m])
+                continue
             dt_dynamic = dynamic_time_step(h=d.h, c0=d.c0, umax=umax[m], amax=amax[m],
                                            nu=d.nu, courant=courant)
             n_left = steps_to_land(t_limits[m] - ts[m], dt_dynamic)
@@ -187,11 +214,18 @@ class DeviceBatch:
         if self.tau is not None:  # M10b, every step
             factor = cuda.to_device(1.0 - np.exp(-dt_arr / self.tau))
             stepping.relax_volumes[launch(n)](n, per, out[4], self.device.mismatch, factor)
+        for m in failed:  # not advanced: its end is its start
+            span = self._span(m)
+            for q in range(5):
+                out[q][span].copy_to_device(st[q][span])
         self.cur = 1 - self.cur
         dt_acoustic = courant * d.h / d.c0
         ratio = mb0.cfg.watchdog.dt_min_ratio
         steps = []
         for m in range(self.m):
+            if m in failed:
+                steps.append(failed[m])
+                continue
             span = self._span(m)
             # |a|^2 per particle only where the watchdog will name the worst particle
             accel2 = self.sq[span].copy_to_host() if dyn[m] < ratio * dt_acoustic else None
@@ -214,10 +248,19 @@ class CudaBatch:
         self.batch = DeviceBatch(self.models)
 
     def step(self, t_limit: float) -> None:
-        """One step of each member (its own dt, M14), none beyond ``t_limit``."""
-        for model, s in zip(self.models, self.batch.step([t_limit] * len(self.models))):
+        """One step of each member (its own dt, M14), none beyond ``t_limit``;
+        SimulationError naming the members whose rates were not finite (after the others
+        advanced)."""
+        bad = []
+        for m, (model, s) in enumerate(zip(self.models,
+                                           self.batch.step([t_limit] * len(self.models)))):
+            if isinstance(s, NonFinite):
+                bad.append(m)
+                continue
             model.t, model.dt, model.last_step = s.t, s.dt, s.report
             model.steps += 1
+        if bad:
+            raise SimulationError(f"non-finite rates in member(s) {bad}", cause="non_finite")
 
     def state(self, m: int):
         """Member m's ParticleState, copied from the device."""

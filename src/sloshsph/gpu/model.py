@@ -1,7 +1,9 @@
 """CudaModel: the default csph configuration stepped on a GPU (run.device = "cuda").
 
 The same step as ``model.Model`` (docs/method.md M14), done on the device by a batch of
-one (gpu/batch.py), its state kept there across steps. The host sees scalars per step
+one (gpu/batch.py), or in a pool's batch with other runs (gpu/pool.py), its state kept
+there across steps. Its device access goes through ``self._batch`` and its member index
+``self._slot`` (which a pool keeps current). The host sees scalars per step
 (max|u|, max|a|, the ghost count, the safety net's counts) and copies the state back
 only when asked: ``state`` (the watchdog, the outputs, a checkpoint) copies it on first
 use after a step.
@@ -16,9 +18,9 @@ from __future__ import annotations
 import numpy as np
 from numba import cuda
 
+from ..errors import SimulationError
 from ..model import Model
-from .batch import DeviceBatch
-from .scheme import DeviceScheme
+from .batch import DeviceBatch, NonFinite
 
 
 class _Last:
@@ -30,42 +32,46 @@ class _Last:
 
 class HostScheme:
     """``model.scheme`` of a CudaModel: the CPU scheme (``CSPH``: its constants, the
-    measurements on the host copy of the state), with the device's set A and counts."""
+    measurements on the host copy of the state), with the device's set A and counts of
+    the model's member of its batch."""
 
-    def __init__(self, cpu, device: DeviceScheme):
-        self._cpu, self._device = cpu, device
+    def __init__(self, cpu, model):
+        self._cpu, self._model = cpu, model
 
     def __getattr__(self, name):
         return getattr(self._cpu, name)
 
     @property
     def set_a(self) -> np.ndarray:
-        return self._device.set_a.copy_to_host()
+        return self._model._batch.set_a(self._model._slot)
 
     @property
     def last(self) -> _Last:
-        return _Last(self._device.nf, self._device.n_total)
+        n = self._model._host.n
+        return _Last(n, n + self._model._batch.ghosts(self._model._slot))
 
 
 class CudaModel(Model):
     """``Model`` with the state on the device and the step done there (the default
     numerics; the configuration refuses others, config/schema.py's CUDA_NUMERICS): a
-    batch of one (gpu/batch.py)."""
+    batch of one (gpu/batch.py), or a member of ``pool``'s batches (gpu/pool.py)."""
 
-    def __init__(self, cfg):
+    def __init__(self, cfg, pool=None):
         self._host = None
         self._stale = False
         self._previous = None
+        self._slot = 0
         super().__init__(cfg)
-        self._batch = DeviceBatch([self])
-        self.scheme = HostScheme(self.scheme, self._batch.device)
+        self._pool = pool
+        self._batch = DeviceBatch([self]) if pool is None else pool.join(self)
+        self.scheme = HostScheme(self.scheme, self)
 
     # -- the state, on the device, copied to the host on demand -----------------------------
     @property
     def state(self):
         if self._stale:
             s = self._host
-            s.x, s.y, s.u, s.v, s.logj = self._batch.arrays(0)
+            s.x, s.y, s.u, s.v, s.logj = self._batch.arrays(self._slot)
             self._stale = False
         return self._host
 
@@ -79,7 +85,7 @@ class CudaModel(Model):
         if self._previous is None or self._previous[2] is not None:
             return self._previous
         t, steps, _ = self._previous
-        return t, steps, self._batch.arrays(0, buffer=1 - self._batch.cur)
+        return t, steps, self._batch.arrays(self._slot, buffer=1 - self._batch.cur)
 
     @previous.setter
     def previous(self, value) -> None:
@@ -88,14 +94,17 @@ class CudaModel(Model):
     # -- one step --------------------------------------------------------------------------
     def step(self, t_limit: float) -> None:
         """One step of dynamic size (M14), not beyond ``t_limit``: ``Model.step`` on the
-        device. Raises SimulationError only when the rates are not finite."""
-        def non_finite(_, du, dv):
-            self.raise_non_finite(du, dv)
-
+        device (in a pool: once every member of its batch asks). Raises SimulationError
+        only when the rates are not finite, the state then where the step started."""
         t, steps = self.t, self.steps
-        s = self._batch.step([t_limit], non_finite)[0]
+        s = (self._batch.step([t_limit])[0] if self._pool is None else
+             self._pool.step(self, t_limit))
         self._previous = (t, steps, None)  # the batch's other buffer
         self._stale = True
+        if isinstance(s, NonFinite):
+            self.raise_non_finite(s.du, s.dv)
+            raise SimulationError(f"non-finite rates at t = {t:.6g} s (step {steps})",
+                                  cause="non_finite", t=t, step=steps)
         self.t, self.dt, self.last_step = s.t, s.dt, s.report
         self.steps = steps + 1
         self._fresh_neighbourhood = False
@@ -127,5 +136,5 @@ class CudaModel(Model):
         CPU's and unused here)."""
         self.state  # the host copy current before it is overwritten
         super().restore(snap)
-        self._batch.upload(0, self._host)
+        self._batch.upload(self._slot, self._host)
         self._stale = False

@@ -9,6 +9,7 @@ import logging
 import os
 import shutil
 import tempfile
+import threading
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -151,11 +152,16 @@ def setup_run_log(path: str | os.PathLike) -> logging.Logger:
 
     Calling it again (next run of a sweep in the same process) replaces the previous
     run's file handler instead of adding one, so no line is written twice or to the wrong
-    run. Messages still propagate, so the command line can show them on the console too.
+    run. The file gets the lines of the thread that called this only: runs in threads of
+    one process (a device pool's, gpu/pool.py) each keep their own log. Messages still
+    propagate, so the command line can show them on the console too.
     """
     logger = logging.getLogger(RUN_LOGGER)
     close_run_log(logger)
     handler = logging.FileHandler(path, mode="a", encoding="utf-8")
+    thread = threading.get_ident()
+    handler.addFilter(lambda record: record.thread == thread)
+    handler._sloshsph_thread = thread
     handler.setFormatter(
         logging.Formatter(
             "%(asctime)s.%(msecs)03d %(levelname)-7s %(message)s", datefmt="%Y-%m-%d %H:%M:%S"
@@ -168,10 +174,13 @@ def setup_run_log(path: str | os.PathLike) -> logging.Logger:
 
 
 def close_run_log(logger: logging.Logger | None = None) -> None:
-    """Remove and close the file handler setup_run_log installed (releases log.txt)."""
+    """Remove and close the file handler setup_run_log installed in this thread, and
+    those of threads that have ended (releases log.txt)."""
     logger = logger or logging.getLogger(RUN_LOGGER)
+    alive = {t.ident for t in threading.enumerate()} - {threading.get_ident()}
     for handler in list(logger.handlers):
-        if getattr(handler, _HANDLER_FLAG, False):
+        if getattr(handler, _HANDLER_FLAG, False) and getattr(
+                handler, "_sloshsph_thread", None) not in alive:
             logger.removeHandler(handler)
             handler.close()
 

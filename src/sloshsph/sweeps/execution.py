@@ -1,5 +1,6 @@
-"""Running a sweep: members as dask.distributed tasks, reruns that skip finished work,
-and the progress display. The design choices are in the package docstring.
+"""Running a sweep: members as dask.distributed tasks (those on the device batched in this
+process instead: sweeps/batched.py), reruns that skip finished work, and the progress
+display. The design choices are in the package docstring.
 """
 
 from __future__ import annotations
@@ -64,6 +65,8 @@ def run_sweep(sweep: Sweep, *, scheduler: str | None = None, client: Any = None,
     at the end. A member's exception is recorded, never raised. The run folders must be on
     a file system the workers and this process share. ``only``: names of the members to
     run (ConfigError for a name not in the sweep); the table still has every member.
+    Members with ``run.device = "cuda"`` run here, batched on the device
+    (sweeps/batched.py), before the others go to dask.
     """
     names = [m.name for m in sweep.members]
     if only is not None:
@@ -93,9 +96,15 @@ def run_sweep(sweep: Sweep, *, scheduler: str | None = None, client: Any = None,
     shown = len(sweep.members) if only is None else len(only)
     with _SweepProgress(shown, len(skipped) if only is None else
                         len([n for n in skipped if n in only]), quiet) as progress:
-        if pending:
-            with _connect(scheduler, client, n_workers, len(pending)) as (dask_client, threads):
-                _submit_and_wait(dask_client, pending, out, threads, outcome, progress, resumable)
+        on_device = [m for m in pending if m.config.run.device == "cuda"]
+        if on_device:
+            from .batched import run_batched
+
+            run_batched(on_device, out, outcome, progress, resumable)
+        on_dask = [m for m in pending if m.config.run.device != "cuda"]
+        if on_dask:
+            with _connect(scheduler, client, n_workers, len(on_dask)) as (dask_client, threads):
+                _submit_and_wait(dask_client, on_dask, out, threads, outcome, progress, resumable)
     rows = [member_row(sweep, m, outcome.get(m.name)) for m in sweep.members]
     write_summary_table(rows, out, sweep)
     return SweepResult(out=out, rows=rows, ran=[m.name for m in pending], skipped=skipped,
