@@ -157,6 +157,13 @@ class DeviceBatch:
         lo, hi = m * self.per, (m + 1) * self.per
         return int(offset[hi:hi + 1].copy_to_host()[0] - offset[lo:lo + 1].copy_to_host()[0])
 
+    def _hold(self, failed, k) -> None:
+        """Zero rates of the failed members: their stages stay at their start, whose
+        positions are finite (a cell index of a NaN is not)."""
+        for m in failed:
+            for q in range(5):
+                k[q][self._span(m)].copy_to_device(np.zeros(self.per))
+
     def step(self, t_limits) -> list:
         """One step of each member's own size (M14), member m not beyond t_limits[m]:
         member m's MemberStep, or NonFinite where its rates are not finite (that member
@@ -176,8 +183,6 @@ class DeviceBatch:
                 span = self._span(m)
                 failed[m] = NonFinite(ts[m], k1[2][span].copy_to_host(),
                                       k1[3][span].copy_to_host())
-                for q in range(5):  # its stages then evaluate at its start: finite positions
-                    k1[q][span].copy_to_device(np.zeros(per))
                 umax[m] = 0.0
                 dyn.append(math.inf)
                 dts.append(0.0)
@@ -192,11 +197,13 @@ class DeviceBatch:
             ends.append(t_limits[m] if n_left <= 1 else ts[m] + dt)
         dt_arr = np.array(dts)
         stage = self.stage
+        self._hold(failed, k1)
         for k_in, k_out, a in ((k1, k2, 0.5 * dt_arr), (k2, k3, 0.5 * dt_arr), (k3, k4, dt_arr)):
             a_dev = cuda.to_device(a)
             for q in range(5):
                 stepping.axpy[launch(n)](n, per, st[q], k_in[q], a_dev, stage[q])
             self._rates([t + ak for t, ak in zip(ts, a)], stage, k_out)
+            self._hold(failed, k_out)
         sixth = cuda.to_device(dt_arr / 6.0)
         for q in range(5):
             stepping.rk4_combine[launch(n)](n, per, st[q], k1[q], k2[q], k3[q], k4[q], sixth,

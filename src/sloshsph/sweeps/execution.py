@@ -66,7 +66,8 @@ def run_sweep(sweep: Sweep, *, scheduler: str | None = None, client: Any = None,
     a file system the workers and this process share. ``only``: names of the members to
     run (ConfigError for a name not in the sweep); the table still has every member.
     Members with ``run.device = "cuda"`` run here, batched on the device
-    (sweeps/batched.py), before the others go to dask.
+    (sweeps/batched.py), before the others go to dask; with ``scheduler`` or ``client``
+    they are dask tasks too (each worker its own device).
     """
     names = [m.name for m in sweep.members]
     if only is not None:
@@ -96,12 +97,13 @@ def run_sweep(sweep: Sweep, *, scheduler: str | None = None, client: Any = None,
     shown = len(sweep.members) if only is None else len(only)
     with _SweepProgress(shown, len(skipped) if only is None else
                         len([n for n in skipped if n in only]), quiet) as progress:
-        on_device = [m for m in pending if m.config.run.device == "cuda"]
+        here = scheduler is None and client is None
+        on_device = [m for m in pending if here and m.config.run.device == "cuda"]
         if on_device:
             from .batched import run_batched
 
             run_batched(on_device, out, outcome, progress, resumable)
-        on_dask = [m for m in pending if m.config.run.device != "cuda"]
+        on_dask = [m for m in pending if m not in on_device]
         if on_dask:
             with _connect(scheduler, client, n_workers, len(on_dask)) as (dask_client, threads):
                 _submit_and_wait(dask_client, on_dask, out, threads, outcome, progress, resumable)
