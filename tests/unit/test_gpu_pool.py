@@ -240,3 +240,74 @@ def test_members_take_turns_on_the_host_and_see_their_pool():
     assert all(r == ("completed", 3) for r in results.values())
     assert worst[0] == 1
     assert current_pool() is None
+
+
+class _Progress:
+    def __init__(self):
+        self.done = []
+
+    def member_done(self, name, result):
+        self.done.append((name, result["status"]))
+
+
+def _members(names):
+    from types import SimpleNamespace
+
+    return [SimpleNamespace(name=n, config=None) for n in names]
+
+
+def test_a_sweeps_device_members_run_in_one_pool_and_sigint_stops_them(monkeypatch, tmp_path):
+    import os
+    import signal
+
+    import sloshsph.gpu.pool as pool_module
+    from sloshsph.sweeps.batched import run_batched
+
+    monkeypatch.setattr(pool_module, "DevicePool",
+                        lambda n: DevicePool(n, build=FakeBatch, key=lambda m: 0))
+    fired = threading.Event()
+
+    def run_member(cfg, folder, resume):  # steps until stopped, as a run would
+        pool = current_pool()
+        model = FakeModel(folder)
+        pool.join(model)
+        k = 0
+        while True:
+            k += 1
+            pool.step(model, 0.1 * k)
+            if k == 3 and not fired.is_set():
+                fired.set()
+                threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT)).start()
+
+    outcome, progress = {}, _Progress()
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        run_batched(_members(["a", "b", "c"]), tmp_path, outcome, progress,
+                    run_member=run_member)
+    assert time.monotonic() - start < TIMEOUT
+    assert {n: r["status"] for n, r in outcome.items()} == {n: "interrupted" for n in "abc"}
+    assert sorted(progress.done) == [(n, "interrupted") for n in "abc"]
+    assert {len(s) for s in steps_of(FakeBatch.log)} == {3}
+
+
+def test_a_sweeps_device_member_that_raises_is_recorded_failed(monkeypatch, tmp_path):
+    import sloshsph.gpu.pool as pool_module
+    from sloshsph.sweeps.batched import run_batched
+
+    monkeypatch.setattr(pool_module, "DevicePool",
+                        lambda n: DevicePool(n, build=FakeBatch, key=lambda m: 0))
+
+    def run_member(cfg, folder, resume):
+        model = FakeModel(folder)
+        current_pool().join(model)
+        for k in range(2 if folder.endswith("ok") else 1):
+            current_pool().step(model, 0.1 * (k + 1))
+        if folder.endswith("bad"):
+            raise RuntimeError("device fault")
+        return {"status": "completed", "error": ""}
+
+    outcome = {}
+    run_batched(_members(["ok", "bad"]), tmp_path, outcome, _Progress(), run_member=run_member)
+    assert outcome["ok"]["status"] == "completed"
+    assert outcome["bad"]["status"] == "failed" and "device fault" in outcome["bad"]["error"]
+    assert [len(s) for s in steps_of(FakeBatch.log)] == [2, 1]
