@@ -141,7 +141,9 @@ ALLOWED = {
     "report": {"analysis", "io", "config", "theory", "model"} | _BASE,
     # api: a run (driver) and its folder (io); report for the run's figures
     "api": {"driver", "io", "report", "config"} | _BASE,
-    "sweeps": {"api", "driver", "report", "analysis", "io", "config", "schemes", "theory"} | _BASE,
+    # sweeps: the members on the device share one pool (gpu.pool, sweeps/batched.py)
+    "sweeps": {"api", "driver", "gpu", "report", "analysis", "io", "config", "schemes",
+               "theory"} | _BASE,
     "cli": {"api", "sweeps", "report", "analysis", "driver", "io", "config", "schemes", "theory",
             "cost"}
            | _BASE,

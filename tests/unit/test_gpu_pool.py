@@ -282,8 +282,7 @@ def test_a_sweeps_device_members_run_in_one_pool_and_sigint_stops_them(monkeypat
     outcome, progress = {}, _Progress()
     start = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
-        run_batched(_members(["a", "b", "c"]), tmp_path, outcome, progress,
-                    run_member=run_member)
+        run_batched(_members(["a", "b", "c"]), tmp_path, outcome, progress, set(), run_member)
     assert time.monotonic() - start < TIMEOUT
     assert {n: r["status"] for n, r in outcome.items()} == {n: "interrupted" for n in "abc"}
     assert sorted(progress.done) == [(n, "interrupted") for n in "abc"]
@@ -307,7 +306,7 @@ def test_a_sweeps_device_member_that_raises_is_recorded_failed(monkeypatch, tmp_
         return {"status": "completed", "error": ""}
 
     outcome = {}
-    run_batched(_members(["ok", "bad"]), tmp_path, outcome, _Progress(), run_member=run_member)
+    run_batched(_members(["ok", "bad"]), tmp_path, outcome, _Progress(), set(), run_member)
     assert outcome["ok"]["status"] == "completed"
     assert outcome["bad"]["status"] == "failed" and "device fault" in outcome["bad"]["error"]
     assert [len(s) for s in steps_of(FakeBatch.log)] == [2, 1]

@@ -22,6 +22,11 @@ Design choices, and why:
   cores of its host divided by the task slots dask has there, so workers x threads never
   exceeds the cores: on a 2-core machine, two workers running one-threaded members;
   with three members on 16 cores, three workers of five threads each.
+* **Members on the device are batched, here.** Members with ``run.device = "cuda"`` run in
+  the sweep's own process, a thread each, in one device pool that steps members of one
+  geometry together (``batched``, gpu/pool.py; docs/gpu.md): dask workers would each take
+  the GPU for one member. Their run logs stay apart (each thread its own file). With a
+  scheduler or client of the user's they are dask tasks like the others.
 * **Reruns skip finished work.** A member whose folder's summary.json says ``completed``
   and whose saved configuration equals the member's (``run.threads`` aside) is not run
   again; an interrupted or killed member (``interrupted`` or still ``running`` in its
@@ -42,7 +47,7 @@ Design choices, and why:
   (``sloshsph rao --depth-ratios``).
 
 Rooms: ``definition`` (sweep files, members, their names), ``execution`` (dask, reruns,
-progress), ``tables`` (summary.csv / summary.nc), ``rao`` (the response-curve sweep and
+progress), ``batched`` (the device members in one pool), ``tables`` (summary.csv / summary.nc), ``rao`` (the response-curve sweep and
 its plots), ``rao_uncertainty`` (``rao --ppd``: the curve over resolutions, error bars,
 agreed regimes), ``converge`` (the resolution ladder of ``sloshsph converge`` and its table),
 ``ensemble`` (``sloshsph ensemble``: N perturbed members of one case) and

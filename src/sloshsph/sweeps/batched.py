@@ -22,15 +22,12 @@ from .tables import error_text
 __all__ = ["run_batched"]
 
 
-def run_batched(pending, out: Path, outcome: dict, progress, resumable=frozenset(),
-                run_member=None) -> None:
-    """Run the members ``pending`` in one device pool; each one's result into
-    ``outcome[name]`` and ``progress.member_done`` as it ends. ``run_member``: the task
-    (default ``execution._run_member``)."""
+def run_batched(pending, out: Path, outcome: dict, progress, resumable, run_member) -> None:
+    """Run the members ``pending`` in one device pool, each by ``run_member(cfg, folder,
+    resume)`` (a sweep's task); each one's result into ``outcome[name]`` and
+    ``progress.member_done`` as it ends."""
     from ..gpu.pool import DevicePool
 
-    if run_member is None:
-        from .execution import _run_member as run_member
     pool = DevicePool(len(pending))
     done: queue.Queue = queue.Queue()
 

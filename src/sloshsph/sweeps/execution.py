@@ -20,6 +20,7 @@ from ..config import MACHINE_FREE, Config, comparable, load_config
 from ..errors import ConfigError
 from ..errors import SweepSchedulerError
 from ..io.runhandle import open_run
+from .batched import run_batched
 from .definition import Member, Sweep, write_sweep_record
 from .tables import SUMMARY_CSV, SUMMARY_NC, error_text, member_row, write_summary_table
 
@@ -100,9 +101,7 @@ def run_sweep(sweep: Sweep, *, scheduler: str | None = None, client: Any = None,
         here = scheduler is None and client is None
         on_device = [m for m in pending if here and m.config.run.device == "cuda"]
         if on_device:
-            from .batched import run_batched
-
-            run_batched(on_device, out, outcome, progress, resumable)
+            run_batched(on_device, out, outcome, progress, resumable, _run_member)
         on_dask = [m for m in pending if m not in on_device]
         if on_dask:
             with _connect(scheduler, client, n_workers, len(on_dask)) as (dask_client, threads):
