@@ -40,6 +40,9 @@ class FakeBatch:
     def whoami(self, slot):
         return self.models[slot]
 
+    def upload(self, slot, state):
+        FakeBatch.log.append(("upload", [self.models[slot].name]))
+
 
 class Failed(Exception):
     pass
@@ -166,7 +169,7 @@ def test_stop_raises_stopped_at_every_members_next_step():
                           [(m, 10) for m in models[1:]])
     assert seen.is_set()
     assert {r[0] for r in results.values()} == {"Stopped"}
-    assert all(r[1] == 2 for r in results.values())  # every one stopped after step 2
+    assert all(r[1] == 2 for r in results.values()), results  # every one stopped after step 2
     assert len(steps_of(FakeBatch.log)) == 2
 
 
@@ -286,7 +289,7 @@ def test_a_sweeps_device_members_run_in_one_pool_and_sigint_stops_them(monkeypat
     assert time.monotonic() - start < TIMEOUT
     assert {n: r["status"] for n, r in outcome.items()} == {n: "interrupted" for n in "abc"}
     assert sorted(progress.done) == [(n, "interrupted") for n in "abc"]
-    assert {len(s) for s in steps_of(FakeBatch.log)} == {3}
+    assert {len(s) for s in steps_of(FakeBatch.log)} == {3}, FakeBatch.log
 
 
 def test_a_sweeps_device_member_that_raises_is_recorded_failed(monkeypatch, tmp_path):
@@ -310,3 +313,55 @@ def test_a_sweeps_device_member_that_raises_is_recorded_failed(monkeypatch, tmp_
     assert outcome["ok"]["status"] == "completed"
     assert outcome["bad"]["status"] == "failed" and "device fault" in outcome["bad"]["error"]
     assert [len(s) for s in steps_of(FakeBatch.log)] == [2, 1]
+
+
+def test_before_its_first_step_a_member_uploads_to_nothing_and_reads_a_batch_of_its_own():
+    # a resume's restore sets the host state, from which the group's batch is built; a
+    # measurement at t = 0 reads a batch of one of its own
+    pool = new_pool(2)
+    seen = {}
+
+    def before_first():
+        with pool.member():
+            a = FakeModel("a")
+            view = pool.join(a)
+            view.upload(a._slot, None)
+            seen["upload"] = list(FakeBatch.log)
+            seen["solo"] = view.whoami(a._slot) is a
+            pool.step(a, 0.1)
+            view.upload(a._slot, None)
+
+    results: dict = {}
+    threads = [threading.Thread(target=before_first, daemon=True),
+               threading.Thread(target=drive, args=(pool, FakeModel("b"), 1, results),
+                                daemon=True)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(TIMEOUT)
+    assert seen == {"upload": [], "solo": True}
+    assert FakeBatch.log[0] == ("build", ["a"])  # the batch of its own
+    assert sorted(builds_of(FakeBatch.log)[1]) == ["a", "b"]
+    assert FakeBatch.log[-1] == ("upload", ["a"])  # into the group's batch now
+
+
+def test_members_that_leave_on_a_stop_do_not_let_a_waiting_one_step_on():
+    # b arrives last at step 1, goes on first and waits at step 2; then a asks the stop
+    # and leaves: b must raise, not step alone
+    pool = new_pool(2)
+    results: dict = {}
+    a, b = FakeModel("a"), FakeModel("b")
+
+    def after_each(model):
+        pool.stop(Stopped, "SIGINT")
+
+    first = threading.Thread(target=drive, args=(pool, a, 5, results),
+                             kwargs={"after_each": after_each}, daemon=True)
+    second = threading.Thread(target=drive, args=(pool, b, 5, results), daemon=True)
+    first.start()
+    time.sleep(0.2)
+    second.start()
+    for t in (first, second):
+        t.join(TIMEOUT)
+    assert results == {"a": ("Stopped", 1), "b": ("Stopped", 1)}
+    assert len(steps_of(FakeBatch.log)) == 1

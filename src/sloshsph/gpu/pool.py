@@ -206,8 +206,9 @@ class DevicePool:
 
     def _advance(self, group: _Group) -> None:
         """One batch step of ``group`` if every member of it asks for one (and every
-        thread has joined); its batch built first if it does not hold exactly them."""
-        if self._unregistered > 0 or not group.models or any(
+        thread has joined, and no stop was asked: members that leave on a stop must not
+        let the rest step on); its batch built first if it does not hold exactly them."""
+        if self.stopping is not None or self._unregistered > 0 or not group.models or any(
                 m not in group.waiting for m in group.models):
             return
         models = list(group.models)
