@@ -124,11 +124,51 @@ def non_finite() -> dict:
                             for f, z in zip(FIELDS, zero)))
 
 
+def restored() -> dict:
+    """Two pool members made by the driver's factory in threads of their own, one
+    restored from a checkpoint before its first step (a resume): after one batch step
+    each equals the same steps alone."""
+    import copy
+    import threading
+
+    from sloshsph.config import load_config
+    from sloshsph.driver.factory import make_model
+    from sloshsph.gpu.model import CudaModel
+    from sloshsph.gpu.pool import DevicePool
+
+    cfg = load_config("C47", SHORT)
+    alone = CudaModel(cfg)
+    alone.step(1.0)
+    snap = copy.deepcopy(alone.snapshot())
+    alone.step(1.0)
+    pool, got = DevicePool(2), {}
+
+    def member(k: int) -> None:
+        with pool.member():
+            model = make_model(cfg)
+            if k == 0:
+                model.restore(copy.deepcopy(snap))
+            model.step(1.0)
+            got[k] = (model.t, model.steps, [getattr(model.state, f).copy() for f in FIELDS])
+
+    threads = [threading.Thread(target=member, args=(k,)) for k in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    after_one = [snap["arrays"][f] for f in FIELDS]
+    after_two = [getattr(alone.state, f) for f in FIELDS]
+    return dict(restored=[got[0][:2], [alone.t, alone.steps]],
+                restored_same=all(np.array_equal(a, b) for a, b in zip(got[0][2], after_two)),
+                fresh=[got[1][:2], [snap["t"], snap["steps"]]],
+                fresh_same=all(np.array_equal(a, b) for a, b in zip(got[1][2], after_one)))
+
+
 def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         root = Path(folder)
         result = {"ensemble": ensemble_and_alone(root), "fails": one_fails(root),
-                  "non_finite": non_finite()}
+                  "non_finite": non_finite(), "restored": restored()}
     print(json.dumps(result))
 
 

@@ -2,7 +2,8 @@
 ensemble of two through run_sweep with run.device = "cuda" runs both in one batch and
 each writes exactly the probes it writes alone; a member that fails (a density band only
 it has) fails alone while the other goes on, in a batch of one after, with its probes
-alone; a DeviceBatch member with a NaN fails alone. tests/gpu_pool_sim.py runs in a
+alone; a DeviceBatch member with a NaN fails alone; a member restored from a checkpoint
+before its first step goes on exactly as alone. tests/gpu_pool_sim.py runs in a
 child process (the simulator must be chosen before numba is imported): about 30 s of
 CPU time."""
 
@@ -59,3 +60,10 @@ def test_non_finite_rates_fail_their_member_alone(simulated):
     assert nf["kinds"] == ["MemberStep", "NonFinite"]
     assert nf["failed_t"] == 0.0 and nf["member1_kept"]
     assert nf["member0_t"][0] == nf["member0_t"][1] and nf["member0"] == 0.0
+
+
+def test_a_member_restored_before_its_first_step_goes_on_in_the_batch(simulated):
+    # a resume in a pool: the batch is built from the restored host state
+    r = simulated["restored"]
+    assert r["restored"][0] == r["restored"][1] and r["restored_same"], r
+    assert r["fresh"][0] == r["fresh"][1] and r["fresh_same"], r
