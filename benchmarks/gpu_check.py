@@ -7,13 +7,20 @@ Needs numba and numba-cuda (no package index: nothing is installed). In order:
 
 1. what is there: numba, numba.cuda, the device (or why not);
 2. correctness: C47 at 6 per depth over 0.2 s on the CPU and on the GPU, step by step,
-   the largest difference of each field over its range (round-off: expect ~1e-13);
+   the largest difference of each field over its range (round-off: expect ~1e-13); then
+   the device's probes, loads and watchdog checks (gpu/measure.py) against the CPU's on
+   the GPU's final state;
 3. per-step times (median over a few seconds, after a warm-up step that compiles) of the
    GPU at about 6,700 particles (C47 at 20 per depth), 1e5 and 1e6 (C47 at 78 and 245
    per depth), and of the CPU with ``--threads`` (16) threads at the same sizes;
 4. a batch of 16 members of C47 at 20 per depth (initial positions perturbed by 16
-   seeds) stepped together on the GPU (gpu/batch.py), per batch step;
-5. one table, last.
+   seeds) stepped together on the GPU (gpu/batch.py), per batch step, against 16 times
+   one member's step;
+5. a whole run through the driver (``sloshsph.run``, probes and checkpoints written) of
+   C47 at 20 per depth over ``--periods`` periods on the GPU, measured whole;
+6. the issue's targets, projected from these (the cost model's step count of C47 at 20
+   per depth over 20 periods times a measured step) and marked as projections;
+7. one table, last.
 
 ``--budget`` (s, default 420) skips what would start after it; a missing piece (no numba
 CUDA target, no device) is reported and the CPU's rows still run. ``--simulate`` sets
@@ -45,6 +52,8 @@ def parse(argv):
     p.add_argument("--threads", type=int, default=16, help="CPU threads of the CPU rows")
     p.add_argument("--budget", type=float, default=420.0, help="s, skip what starts after")
     p.add_argument("--seconds", type=float, default=3.0, help="s, timing per size")
+    p.add_argument("--periods", type=float, default=1.0,
+                   help="periods of the whole run through the driver (0: none)")
     return p.parse_args(argv)
 
 
@@ -113,7 +122,35 @@ def correctness(tiny, threads):
         for f in FIELDS:
             p, q = getattr(a, f), getattr(b, f)
             worst[f] = max(worst[f], float(np.max(np.abs(p - q)) / (np.ptp(p) or 1.0)))
-    return dict(n=cpu.state.n, steps=cpu.steps, t=(cpu.t, gpu.t), worst=worst)
+    return dict(n=cpu.state.n, steps=cpu.steps, t=(cpu.t, gpu.t), worst=worst,
+                **measurements(gpu, tiny, threads))
+
+
+def measurements(gpu, tiny, threads):
+    """The device's measurements and watchdog checks (gpu/measure.py) of ``gpu``'s state
+    against the CPU's on the same state: M15 at the probes and M18's loads, the largest
+    difference over their range or size (``measured``), and whether the checks name the
+    same particles with extremes within TOLERANCE (``checks``)."""
+    import numpy as np
+
+    twin = model(CHECK_PPD, "cpu", tiny, threads)
+    twin.restore(gpu.snapshot())
+    xs = np.asarray(twin.cfg.probes.x, float)
+    h_cpu, h_gpu = twin.surface_heights(xs), gpu.surface_heights(xs)
+    point = tuple(float(c) for c in twin.cfg.pivot())
+    radius = twin.derived.support
+    f_cpu = np.array(twin.wall_loads(radius, point))
+    f_gpu = np.array(gpu.wall_loads(radius, point))
+    measured = max(float(np.max(np.abs(h_cpu - h_gpu)) / (np.ptp(h_cpu) or 1.0)),
+                   float(np.max(np.abs(f_cpu - f_gpu)) / (np.max(np.abs(f_cpu)) or 1.0)))
+    a, b = twin.particle_checks(), gpu.particle_checks()
+    rho_range = (a.rho_max - a.rho_min) or 1.0
+    same = all(getattr(a, f) == getattr(b, f) for f in
+               ("density_outside", "density_worst", "fastest", "non_finite", "outside"))
+    close = (abs(a.rho_min - b.rho_min) < TOLERANCE * rho_range
+             and abs(a.rho_max - b.rho_max) < TOLERANCE * rho_range
+             and abs(a.speed2_max - b.speed2_max) <= TOLERANCE * a.speed2_max)
+    return dict(measured=measured, checks=same and close)
 
 
 def timed(step, tiny, seconds):
@@ -157,6 +194,78 @@ def batch_step(members, tiny, threads, seconds):
     return b.batch.n, med, k, first
 
 
+def whole_run(tiny, periods, threads):
+    """(particles, wall s, steps, status) of C47 at 20 per depth over ``periods`` periods
+    run on the GPU through ``sloshsph.run`` into a temporary folder (outputs included)."""
+    import json
+    import tempfile
+    from pathlib import Path
+
+    import sloshsph
+    from sloshsph.config import load_config
+
+    keys = dict(TINY) if tiny else {"numerics.particles_per_depth": SIZES["6.7e3"]}
+    keys.update({"run.device": "cuda", "run.threads": threads})
+    # --tiny: two probe samples a step apart (the simulator's step costs seconds)
+    keys.update({"run.duration": 0.005, "probes.interval": 0.0025} if tiny else
+                {"run.periods": periods})
+    with tempfile.TemporaryDirectory() as folder:
+        start = time.perf_counter()
+        sloshsph.run(load_config("C47", keys), out=Path(folder) / "run", quiet=True, plot=False)
+        wall = time.perf_counter() - start
+        summary = json.loads((Path(folder) / "run" / "summary.json").read_text())
+    return (summary.get("n_fluid", "-"), wall, int(summary["steps"]), summary["status"],
+            float(summary.get("simulated_time_s", 0.0)))
+
+
+def production_steps(tiny) -> int:
+    """The cost model's step count of C47 at 20 per depth over 20 periods."""
+    from sloshsph.config import load_config
+    from sloshsph.cost import estimate
+
+    keys = dict(TINY) if tiny else {"numerics.particles_per_depth": SIZES["6.7e3"]}
+    return int(estimate(load_config("C47", {**keys, "run.periods": 20})).steps)
+
+
+def targets(rows, members, tiny) -> list[tuple]:
+    """The issue's three targets from the measured rows (projections, said so): C47 at 20
+    per depth over 20 periods in 2 min, a 16-member ensemble of it in 10 min, and at 1e6
+    particles 5e8 particle-evaluations per second (RK4: 4 evaluations a step)."""
+    def ms(size, path):
+        for r in rows:
+            if r[0] == size and r[1] == path and r[3] != "-":
+                return float(r[3]), r[2]
+        return None, None
+
+    out = []
+    try:
+        steps = production_steps(tiny)
+    except Exception as e:  # noqa: BLE001
+        return [("targets", "-", "-", "-", "-", f"no step count: {e}")]
+    one, _ = ms("tiny" if tiny else "6.7e3", "gpu")
+    whole, _ = ms("whole run", "gpu")
+    for label, per_step, target in (("20 periods (step)", one, 120.0),
+                                    ("20 periods (whole run)", whole, 120.0)):
+        if per_step is not None:
+            t = steps * per_step / 1e3
+            out.append(("target", label, "-", f"{per_step:.3f}", steps,
+                        f"projected {t / 60:.1f} min vs 2 min: {'met' if t <= target else 'NOT met'}"))
+    batch, _ = ms(f"batch {members}", "gpu")
+    if batch is not None:
+        t = steps * batch / 1e3
+        out.append(("target", f"ensemble of {members}", "-", f"{batch:.3f}", steps,
+                    f"projected {t / 60:.1f} min vs 10 min: {'met' if t <= 600 else 'NOT met'}"
+                    + (f"; batch step / ({members} x one step) = {batch / (members * one):.3f}"
+                       if one else "")))
+    big, n = ms("tiny" if tiny else "1e6", "gpu")
+    if big is not None:
+        rate = 4 * float(n) / (big / 1e3)
+        out.append(("target", "evaluations/s", n, f"{big:.3f}", "-",
+                    f"{rate:.3g} particle-evaluations/s vs 5e8: "
+                    f"{'met' if rate >= 5e8 else 'NOT met'}"))
+    return out
+
+
 def main(argv=None) -> int:
     args = parse(sys.argv[1:] if argv is None else argv)
     if args.simulate:
@@ -168,11 +277,14 @@ def main(argv=None) -> int:
     if usable:
         try:
             c = correctness(args.tiny, args.threads)
-            ok = max(c["worst"].values()) < TOLERANCE and c["t"][0] == c["t"][1]
+            ok = (max(c["worst"].values()) < TOLERANCE and c["t"][0] == c["t"][1]
+                  and c["measured"] < TOLERANCE and c["checks"])
             failed = not ok
             text = " ".join(f"{f} {v:.1e}" for f, v in c["worst"].items())
             print(f"correctness: {c['n']} particles, {c['steps']} steps to t = {c['t'][0]:.4g}"
-                  f" s: max |gpu - cpu| / range {text}: {'ok' if ok else 'FAILED'}", flush=True)
+                  f" s: max |gpu - cpu| / range {text}; probes and loads {c['measured']:.1e},"
+                  f" watchdog checks {'the same' if c['checks'] else 'DIFFER'}: "
+                  f"{'ok' if ok else 'FAILED'}", flush=True)
             rows.append(("correctness", "cuda vs cpu", c["n"], "-", "-",
                          f"{'ok' if ok else 'FAILED'} (worst {max(c['worst'].values()):.1e})"))
         except Exception as e:  # noqa: BLE001  (report and go on with the timings)
@@ -211,6 +323,16 @@ def main(argv=None) -> int:
         except Exception as e:  # noqa: BLE001
             rows.append((label, "gpu", "-", "-", "-", f"error: {type(e).__name__}: {e}"))
         print(f"{label} gpu: {rows[-1][2:]}", flush=True)
+    if usable and args.periods > 0 and clock.left() > 0:
+        try:
+            n, wall, steps, status, simulated = whole_run(args.tiny, args.periods, args.threads)
+            rows.append(("whole run", "gpu", n, f"{1e3 * wall / max(steps, 1):.3f}", steps,
+                         f"{status}: {wall:.1f} s for {simulated:.4g} simulated s, "
+                         "outputs included (measured whole)"))
+        except Exception as e:  # noqa: BLE001
+            rows.append(("whole run", "gpu", "-", "-", "-", f"error: {type(e).__name__}: {e}"))
+        print(f"whole run gpu: {rows[-1][2:]}", flush=True)
+    rows.extend(targets(rows, members, args.tiny))
     print("\n| size | path | particles | ms per step | steps timed | note |")
     print("|---|---|---|---|---|---|")
     for r in rows:

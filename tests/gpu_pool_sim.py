@@ -5,8 +5,8 @@ since the simulator must be chosen before numba is first imported. Prints one JS
 object.
 
 The tank is tests/gpu_sim.py's (52 particles), over 0.0048 s: two steps (M14 gives
-about 0.00242 s), landing on the probes' samples at 0, 0.0024 and 0.0048 s (about 1.5 s
-of CPU a member-step).
+about 0.00242 s), landing on the samples of the probes and a wall sensor at 0,
+0.0024 and 0.0048 s (about 1.5 s of CPU a member-step).
 """
 
 from __future__ import annotations
@@ -25,15 +25,20 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from gpu_sim import CASES, FIELDS, SMALL_TANK  # noqa: E402
 
 SHORT = {**SMALL_TANK, **CASES["sway"], "run.duration": 0.0048, "probes.interval": 0.0024,
+         "pressure.points": [[0.0, 0.03]], "pressure.interval": 0.0024,
          "run.device": "cuda"}
 TIGHT = {"watchdog.density_band": [0.999, 1.001]}  # fails at its first step
 
 
 def probes(folder: Path) -> dict:
+    """Every variable of the run's probes and wall sensor (measured on the device,
+    each member at its own clock's frame)."""
     from sloshsph.io.runhandle import open_run
 
-    ds = open_run(folder).probes
-    return {k: np.asarray(ds[k].values) for k in ds.data_vars}
+    h = open_run(folder)
+    return {f"{name}.{k}": np.asarray(ds[k].values)
+            for name, ds in (("probes", h.probes), ("pressure", h.pressure))
+            for k in ds.data_vars}
 
 
 def worst(a: dict, b: dict) -> float:
