@@ -1,10 +1,10 @@
 """Members batched in one device pool, in numba's CUDA simulator (no GPU needed): an
 ensemble of two through run_sweep with run.device = "cuda" runs both in one batch and
-each writes exactly the probes it writes alone; a member that fails (a density band only
+each writes exactly the probes and wall-sensor pressures it writes alone; a member that fails (a density band only
 it has) fails alone while the other goes on, in a batch of one after, with its probes
 alone; a DeviceBatch member with a NaN fails alone; a member restored from a checkpoint
 before its first step goes on exactly as alone. tests/gpu_pool_sim.py runs in a
-child process (the simulator must be chosen before numba is imported): about 30 s of
+child process (the simulator must be chosen before numba is imported): about 35 s of
 CPU time."""
 
 from __future__ import annotations
