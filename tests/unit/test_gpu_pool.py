@@ -80,6 +80,17 @@ def run_threads(pool, jobs):
     return results
 
 
+def beside(target, pool, model, steps, results):
+    """``target`` in a thread beside an ordinary member (``drive``); both joined."""
+    threads = [threading.Thread(target=target, daemon=True),
+               threading.Thread(target=drive, args=(pool, model, steps, results), daemon=True)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(TIMEOUT)
+    assert not any(t.is_alive() for t in threads), "deadlock"
+
+
 @pytest.fixture(autouse=True)
 def fresh_log():
     FakeBatch.log = []
@@ -214,13 +225,7 @@ def test_a_second_model_of_one_thread_replaces_its_first():
                 pool.step(m, 0.1 * (k + 1))
         results["fresh"] = "completed"
 
-    threads = [threading.Thread(target=twice, daemon=True),
-               threading.Thread(target=drive, args=(pool, FakeModel("other"), 2, results),
-                                daemon=True)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join(TIMEOUT)
+    beside(twice, pool, FakeModel("other"), 2, results)
     assert results == {"fresh": "completed", "other": ("completed", 2)}
     assert all("abandoned" not in s for s in steps_of(FakeBatch.log))
 
@@ -332,13 +337,7 @@ def test_before_its_first_step_a_member_uploads_to_nothing_and_reads_a_batch_of_
             view.upload(a._slot, None)
 
     results: dict = {}
-    threads = [threading.Thread(target=before_first, daemon=True),
-               threading.Thread(target=drive, args=(pool, FakeModel("b"), 1, results),
-                                daemon=True)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join(TIMEOUT)
+    beside(before_first, pool, FakeModel("b"), 1, results)
     assert seen == {"upload": [], "solo": True}
     assert FakeBatch.log[0] == ("build", ["a"])  # the batch of its own
     assert sorted(builds_of(FakeBatch.log)[1]) == ["a", "b"]
