@@ -3,8 +3,10 @@ method.md M14: RK4 with the dynamic step from the first stage; M11b's hold at ev
 stage; after the step M16's shift, the safety net with M11b's stop, M10b's relaxation)
 for members of one tank geometry and particle count at once, each with its own motion,
 state, clock and step size, the member an extra index of one set of launches
-(gpu/scheme.py). ``CudaModel`` is a batch of one; ``CudaBatch`` runs several (an
-ensemble's members) outside the driver.
+(gpu/scheme.py). ``CudaModel`` is a batch of one, or a member of a pool's batch
+(gpu/pool.py: runs of the driver stepped together); ``CudaBatch`` runs several (an
+ensemble's members) outside the driver. A member whose rates are not finite fails alone:
+its step is ``NonFinite`` and its state stays where the step started.
 
 The state lives in two buffers that take turns: the one a step starts from stays the
 "before" state of a failure until the next step. Per step the host learns each member's
@@ -39,6 +41,16 @@ class MemberStep:
     report: StepReport
     dt: float
     t: float
+
+
+@dataclass
+class NonFinite:
+    """A member's step that could not be taken: its rates at ``t`` are not finite (the
+    accelerations ``du``, ``dv`` on the host, for naming the particle)."""
+
+    t: float
+    du: np.ndarray
+    dv: np.ndarray
 
 
 def _constants(model) -> tuple:
@@ -96,6 +108,9 @@ class DeviceBatch:
         # the current buffer's version (one more at each step and upload): the
         # measurements' neighbourhood is built once per version, the checks kept per version
         self.version = 0
+        # each member's time of the current buffer: a pool's members take their clocks
+        # from the step one by one, while the first to measure builds everyone's ghosts
+        self.clock = [mb.t for mb in members]
         self._measured = -1
         self._reduction = measure.ParticleReduction(per)
         self._checked: tuple | None = None
@@ -123,14 +138,16 @@ class DeviceBatch:
         if hold is not None:
             self.logj_hold[span].copy_to_device(
                 np.ascontiguousarray(hold.logj_hold, dtype=np.float64))
+        self.clock[m] = self.members[m].t
         self.version += 1
 
     # -- measurements of the current buffer (gpu/measure.py) ------------------------------
     def _neighbourhood(self) -> DeviceScheme:
         """The device scheme with the ghosts and cells of the current buffer, each member
-        at its own clock's frame (``members[m].t``), built at most once per version."""
+        at its own clock's frame (``clock[m]``), built at most once per version."""
         if self._measured != self.version:
-            frames = np.array([tuple(mb.motion.frame(mb.t)) for mb in self.members])
+            frames = np.array([tuple(mb.motion.frame(t)) for mb, t in zip(self.members,
+                                                                          self.clock)])
             self.device.neighbourhood(*self.buffers[self.cur], frames)
             self._measured = self.version
         return self.device
@@ -171,10 +188,27 @@ class DeviceBatch:
         return [math.sqrt(stepping.largest(self.sq[self._span(m)], init=0.0))
                 for m in range(self.m)]
 
-    def step(self, t_limits, on_non_finite=None) -> list[MemberStep]:
-        """One step of each member's own size (M14), member m not beyond t_limits[m].
-        Non-finite rates call ``on_non_finite(m, du, dv)`` (host arrays) if given, else
-        raise SimulationError naming the member."""
+    def set_a(self, m: int) -> np.ndarray:
+        """Member m's set A (M16) of the last evaluation, on the host."""
+        return self.device.set_a[self._span(m)].copy_to_host()
+
+    def ghosts(self, m: int) -> int:
+        """How many ghosts member m had at the last evaluation."""
+        offset = self.device.image_offset
+        lo, hi = m * self.per, (m + 1) * self.per
+        return int(offset[hi:hi + 1].copy_to_host()[0] - offset[lo:lo + 1].copy_to_host()[0])
+
+    def _hold(self, failed, k) -> None:
+        """Zero rates of the failed members: their stages stay at their start, whose
+        positions are finite (a cell index of a NaN is not)."""
+        for m in failed:
+            for q in range(5):
+                k[q][self._span(m)].copy_to_device(np.zeros(self.per))
+
+    def step(self, t_limits) -> list:
+        """One step of each member's own size (M14), member m not beyond t_limits[m]:
+        member m's MemberStep, or NonFinite where its rates are not finite (that member
+        alone: its step has size 0 and its state stays the step's start)."""
         n, per = self.n, self.per
         mb0 = self.members[0]
         d, courant = mb0.derived, mb0._courant
@@ -184,14 +218,17 @@ class DeviceBatch:
         k1, k2, k3, k4 = self.k
         self._rates(ts, st, k1, first=True)
         amax = self._largest_norms(k1[2], k1[3])
-        dts, ends, dyn = [], [], []
+        dts, ends, dyn, failed = [], [], [], {}
         for m in range(self.m):
             if not (math.isfinite(umax[m]) and math.isfinite(amax[m])):
-                du, dv = k1[2][self._span(m)].copy_to_host(), k1[3][self._span(m)].copy_to_host()
-                if on_non_finite is not None:
-                    on_non_finite(m, du, dv)
-                raise SimulationError(f"non-finite rates in member {m} at t = {ts[m]:.6g} s",
-                                      cause="non_finite", t=ts[m])
+                span = self._span(m)
+                failed[m] = NonFinite(ts[m], k1[2][span].copy_to_host(),
+                                      k1[3][span].copy_to_host())
+                umax[m] = 0.0
+                dyn.append(math.inf)
+                dts.append(0.0)
+                ends.append(ts[m])
+                continue
             dt_dynamic = dynamic_time_step(h=d.h, c0=d.c0, umax=umax[m], amax=amax[m],
                                            nu=d.nu, courant=courant)
             n_left = steps_to_land(t_limits[m] - ts[m], dt_dynamic)
@@ -201,11 +238,13 @@ class DeviceBatch:
             ends.append(t_limits[m] if n_left <= 1 else ts[m] + dt)
         dt_arr = np.array(dts)
         stage = self.stage
+        self._hold(failed, k1)
         for k_in, k_out, a in ((k1, k2, 0.5 * dt_arr), (k2, k3, 0.5 * dt_arr), (k3, k4, dt_arr)):
             a_dev = cuda.to_device(a)
             for q in range(5):
                 stepping.axpy[launch(n)](n, per, st[q], k_in[q], a_dev, stage[q])
             self._rates([t + ak for t, ak in zip(ts, a)], stage, k_out)
+            self._hold(failed, k_out)
         sixth = cuda.to_device(dt_arr / 6.0)
         for q in range(5):
             stepping.rk4_combine[launch(n)](n, per, st[q], k1[q], k2[q], k3[q], k4[q], sixth,
@@ -223,12 +262,20 @@ class DeviceBatch:
         if self.tau is not None:  # M10b, every step
             factor = cuda.to_device(1.0 - np.exp(-dt_arr / self.tau))
             stepping.relax_volumes[launch(n)](n, per, out[4], self.device.mismatch, factor)
+        for m in failed:  # not advanced: its end is its start
+            span = self._span(m)
+            for q in range(5):
+                out[q][span].copy_to_device(st[q][span])
         self.cur = 1 - self.cur
+        self.clock = list(ends)
         self.version += 1
         dt_acoustic = courant * d.h / d.c0
         ratio = mb0.cfg.watchdog.dt_min_ratio
         steps = []
         for m in range(self.m):
+            if m in failed:
+                steps.append(failed[m])
+                continue
             span = self._span(m)
             # |a|^2 per particle only where the watchdog will name the worst particle
             accel2 = self.sq[span].copy_to_host() if dyn[m] < ratio * dt_acoustic else None
@@ -251,10 +298,19 @@ class CudaBatch:
         self.batch = DeviceBatch(self.models)
 
     def step(self, t_limit: float) -> None:
-        """One step of each member (its own dt, M14), none beyond ``t_limit``."""
-        for model, s in zip(self.models, self.batch.step([t_limit] * len(self.models))):
+        """One step of each member (its own dt, M14), none beyond ``t_limit``;
+        SimulationError naming the members whose rates were not finite (after the others
+        advanced)."""
+        bad = []
+        for m, (model, s) in enumerate(zip(self.models,
+                                           self.batch.step([t_limit] * len(self.models)))):
+            if isinstance(s, NonFinite):
+                bad.append(m)
+                continue
             model.t, model.dt, model.last_step = s.t, s.dt, s.report
             model.steps += 1
+        if bad:
+            raise SimulationError(f"non-finite rates in member(s) {bad}", cause="non_finite")
 
     def state(self, m: int):
         """Member m's ParticleState, copied from the device."""
