@@ -17,7 +17,9 @@ Needs numba and numba-cuda (no package index: nothing is installed). In order:
    seeds) stepped together on the GPU (gpu/batch.py), per batch step, against 16 times
    one member's step;
 5. a whole run through the driver (``sloshsph.run``, probes and checkpoints written) of
-   C47 at 20 per depth over ``--periods`` periods on the GPU, measured whole;
+   C47 at 20 per depth over ``--periods`` periods on the GPU, measured whole, and a
+   whole 16-member ensemble of it through ``sloshsph ensemble`` (one device pool, every
+   member's run folder) over ``--ensemble-seconds``;
 6. the issue's targets, projected from these (the cost model's step count of C47 at 20
    per depth over 20 periods times a measured step) and marked as projections;
 7. one table, last.
@@ -52,6 +54,8 @@ def parse(argv):
     p.add_argument("--threads", type=int, default=16, help="CPU threads of the CPU rows")
     p.add_argument("--budget", type=float, default=420.0, help="s, skip what starts after")
     p.add_argument("--seconds", type=float, default=3.0, help="s, timing per size")
+    p.add_argument("--ensemble-seconds", type=float, default=0.1,
+                   help="simulated s of the whole ensemble through the pool (0: none)")
     p.add_argument("--periods", type=float, default=1.0,
                    help="periods of the whole run through the driver (0: none)")
     return p.parse_args(argv)
@@ -218,6 +222,31 @@ def whole_run(tiny, periods, threads):
             float(summary.get("simulated_time_s", 0.0)))
 
 
+def whole_ensemble(members, tiny, seconds, threads):
+    """(particles per member, wall s, steps of member 0, members completed) of an
+    ensemble of ``members`` of C47 at 20 per depth over ``seconds`` simulated seconds run
+    through ``sloshsph.sweeps.ensemble.ensemble`` on the device (one pool: every member's
+    run folder, outputs, watchdog and host work included)."""
+    import json
+    import tempfile
+    from pathlib import Path
+
+    from sloshsph.sweeps.ensemble import ensemble
+
+    keys = dict(TINY) if tiny else {"numerics.particles_per_depth": SIZES["6.7e3"]}
+    keys.update({"run.device": "cuda", "run.threads": threads, "run.duration": seconds,
+                 "probes.interval": seconds / 2 if tiny else 0.01})
+    with tempfile.TemporaryDirectory() as folder:
+        start = time.perf_counter()
+        ensemble("C47", n=members, overrides=keys, out=Path(folder) / "ens", quiet=True)
+        wall = time.perf_counter() - start
+        summaries = [json.loads(f.read_text()) for f in
+                     sorted((Path(folder) / "ens").glob("*/summary.json"))]
+    done = sum(s["status"] == "completed" for s in summaries)
+    first = summaries[0] if summaries else {}
+    return first.get("n_fluid", "-"), wall, int(first.get("steps", 0)), done
+
+
 def production_steps(tiny) -> int:
     """The cost model's step count of C47 at 20 per depth over 20 periods."""
     from sloshsph.config import load_config
@@ -250,12 +279,16 @@ def targets(rows, members, tiny) -> list[tuple]:
             t = steps * per_step / 1e3
             out.append(("target", label, "-", f"{per_step:.3f}", steps,
                         f"projected {t / 60:.1f} min vs 2 min: {'met' if t <= target else 'NOT met'}"))
-    batch, _ = ms(f"batch {members}", "gpu")
+    for label in (f"ensemble {members}", f"batch {members}"):  # the whole one first
+        batch, _ = ms(label, "gpu")
+        if batch is not None:
+            break
     if batch is not None:
         t = steps * batch / 1e3
-        out.append(("target", f"ensemble of {members}", "-", f"{batch:.3f}", steps,
+        out.append(("target", f"ensemble of {members} (from '{label}')", "-", f"{batch:.3f}",
+                    steps,
                     f"projected {t / 60:.1f} min vs 10 min: {'met' if t <= 600 else 'NOT met'}"
-                    + (f"; batch step / ({members} x one step) = {batch / (members * one):.3f}"
+                    + (f"; its step / ({members} x one step) = {batch / (members * one):.3f}"
                        if one else "")))
     big, n = ms("tiny" if tiny else "1e6", "gpu")
     if big is not None:
@@ -332,6 +365,18 @@ def main(argv=None) -> int:
         except Exception as e:  # noqa: BLE001
             rows.append(("whole run", "gpu", "-", "-", "-", f"error: {type(e).__name__}: {e}"))
         print(f"whole run gpu: {rows[-1][2:]}", flush=True)
+    if usable and args.ensemble_seconds > 0 and clock.left() > 0:
+        label = f"ensemble {members}"
+        try:
+            n, wall, steps, done = whole_ensemble(members, args.tiny, args.ensemble_seconds,
+                                                  args.threads)
+            rows.append((label, "gpu", n, f"{1e3 * wall / max(steps, 1):.3f}", steps,
+                         f"{done}/{members} completed: {wall:.1f} s for "
+                         f"{args.ensemble_seconds:g} simulated s through `sloshsph ensemble` "
+                         "(measured whole, per batch step)"))
+        except Exception as e:  # noqa: BLE001
+            rows.append((label, "gpu", "-", "-", "-", f"error: {type(e).__name__}: {e}"))
+        print(f"{label} gpu: {rows[-1][2:]}", flush=True)
     rows.extend(targets(rows, members, args.tiny))
     print("\n| size | path | particles | ms per step | steps timed | note |")
     print("|---|---|---|---|---|---|")
