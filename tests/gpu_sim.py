@@ -198,6 +198,22 @@ def checkpoints(kept: list) -> dict:
     t2, state2, snap2 = kept[1]
     out["cuda_to_cpu"] = dict(t=[t2, later.t], steps=[snap2["steps"], later.steps],
                               **differences(state2, later.state))
+    # a CPU checkpoint after the CPU reordered its particles by cell (docs/method.md
+    # §C21, every REORDER_EVERY steps): the device takes the slots as they are
+    from sloshsph.model.model import REORDER_EVERY
+
+    moved = Model(cpu_cfg)
+    for _ in range(REORDER_EVERY + 1):
+        moved.step(10.0)
+    permuted = bool(np.any(moved.state.ids != np.arange(moved.state.n)))
+    gpu = CudaModel(gpu_cfg)
+    gpu.restore(moved.snapshot())
+    moved.step(10.0)
+    gpu.step(10.0)
+    out["reordered_cpu_to_cuda"] = dict(t=[moved.t, gpu.t], steps=[moved.steps, gpu.steps],
+                                        permuted=permuted,
+                                        ids=bool(np.array_equal(moved.state.ids, gpu.state.ids)),
+                                        **differences(moved.state, gpu.state))
     return out
 
 

@@ -46,11 +46,13 @@ def test_every_particle_after_each_step_is_the_cpus(simulated, case):
     print(case, [{f: f"{r[f]:.1e}" for f in FIELDS} for r in rows])
 
 
-@pytest.mark.parametrize("direction", ["cpu_to_cuda", "cuda_to_cpu"])
+@pytest.mark.parametrize("direction", ["cpu_to_cuda", "cuda_to_cpu", "reordered_cpu_to_cuda"])
 def test_a_checkpoint_continues_on_the_other_device(simulated, direction):
     row = simulated["checkpoint"][direction]
     assert row["t"][0] == row["t"][1] and row["steps"][0] == row["steps"][1]
     assert max(row[f] for f in FIELDS) < RTOL, row
+    if direction.startswith("reordered"):  # the CPU had moved its slots; the device kept them
+        assert row["permuted"] and row["ids"], row
 
 
 def test_a_run_through_the_driver_writes_the_cpus_probes(simulated):
