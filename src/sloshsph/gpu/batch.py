@@ -240,15 +240,11 @@ class DeviceBatch:
         stage = self.stage
         self._hold(failed, k1)
         for k_in, k_out, a in ((k1, k2, 0.5 * dt_arr), (k2, k3, 0.5 * dt_arr), (k3, k4, dt_arr)):
-            a_dev = cuda.to_device(a)
-            for q in range(5):
-                stepping.axpy[launch(n)](n, per, st[q], k_in[q], a_dev, stage[q])
+            stepping.axpy[launch(n)](n, per, st, k_in, cuda.to_device(a), stage)
             self._rates([t + ak for t, ak in zip(ts, a)], stage, k_out)
             self._hold(failed, k_out)
         sixth = cuda.to_device(dt_arr / 6.0)
-        for q in range(5):
-            stepping.rk4_combine[launch(n)](n, per, st[q], k1[q], k2[q], k3[q], k4[q], sixth,
-                                            out[q])
+        stepping.rk4_combine[launch(n)](n, per, st, k1, k2, k3, k4, sixth, out)
         # the step's end, as the CPU's STEP corrections: the shift, then the safety net
         scale = cuda.to_device(np.array([shift_scale(self.shift_coefficient, d.h, u, dt)
                                          for u, dt in zip(umax, dts)]))

@@ -52,10 +52,12 @@ def member_cells(m, px, py, grid, reach):
 
 
 @cuda.jit
-def fill_int(a, n, value):
+def _zero_two(a, b, n):
+    """a[:n] = b[:n] = 0: a build's cell counts and fill cursors, in one launch."""
     k = cuda.grid(1)
     if k < n:
-        a[k] = value
+        a[k] = 0
+        b[k] = 0
 
 
 @cuda.jit
@@ -169,8 +171,7 @@ class CellList:
         """Sort the first n particles of (x, y) by member and cell: fluid first
         (``n_fluid``, members of ``per``), then ghosts (their ``parent``'s member)."""
         g, nc = self.grid, self.ncells
-        fill_int[launch(nc)](self.count, nc, 0)
-        fill_int[launch(nc)](self.fill, nc, 0)
+        _zero_two[launch(nc)](self.count, self.fill, nc)
         _cell_keys[launch(n)](x, y, n, n_fluid, per, parent, g.xmin, g.ymin, g.size, g.ncx,
                               g.ncy, self.key, self.count)
         self.scan(self.count, self.start)

@@ -9,23 +9,46 @@ import math
 
 from numba import cuda
 
+from .kernels import device
+
 
 @cuda.jit
 def axpy(n, per, s, k, a, out):
-    """out = s + a k (one array of RK4's stage states), ``a[m]`` the coefficient of
-    member m (particles i // per = m)."""
+    """out = s + a k for the five arrays of a state (x, y, u, v, ln J: tuples of five) in
+    one launch, one of RK4's stage states; ``a[m]`` the coefficient of member m
+    (particles i // per = m)."""
     i = cuda.grid(1)
     if i < n:
-        out[i] = s[i] + a[i // per] * k[i]
+        c = a[i // per]
+        s0, s1, s2, s3, s4 = s
+        k0, k1, k2, k3, k4 = k
+        o0, o1, o2, o3, o4 = out
+        o0[i] = s0[i] + c * k0[i]
+        o1[i] = s1[i] + c * k1[i]
+        o2[i] = s2[i] + c * k2[i]
+        o3[i] = s3[i] + c * k3[i]
+        o4[i] = s4[i] + c * k4[i]
+
+
+@device
+def _combined(s, k1, k2, k3, k4, sixth, i):
+    return s[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 @cuda.jit
 def rk4_combine(n, per, s, k1, k2, k3, k4, sixth, out):
-    """out = s + dt/6 (k1 + 2 k2 + 2 k3 + k4), in the CPU's order of operations (one
-    array of the state), ``sixth[m]`` = dt/6 of member m."""
+    """out = s + dt/6 (k1 + 2 k2 + 2 k3 + k4), in the CPU's order of operations, for the
+    five arrays of the state (tuples of five) in one launch; ``sixth[m]`` = dt/6 of member
+    m."""
     i = cuda.grid(1)
     if i < n:
-        out[i] = s[i] + sixth[i // per] * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        c = sixth[i // per]
+        o0, o1, o2, o3, o4 = out
+        o0[i] = _combined(s[0], k1[0], k2[0], k3[0], k4[0], c, i)
+        o1[i] = _combined(s[1], k1[1], k2[1], k3[1], k4[1], c, i)
+        o2[i] = _combined(s[2], k1[2], k2[2], k3[2], k4[2], c, i)
+        o3[i] = _combined(s[3], k1[3], k2[3], k3[3], k4[3], c, i)
+        o4[i] = _combined(s[4], k1[4], k2[4], k3[4], k4[4], c, i)
 
 
 @cuda.jit
