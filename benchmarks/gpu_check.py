@@ -367,12 +367,12 @@ def main(argv=None) -> int:
         print(f"whole run gpu: {rows[-1][2:]}", flush=True)
     if usable and args.ensemble_seconds > 0 and clock.left() > 0:
         label = f"ensemble {members}"
+        seconds = 0.005 if args.tiny else args.ensemble_seconds  # the simulator: two steps
         try:
-            n, wall, steps, done = whole_ensemble(members, args.tiny, args.ensemble_seconds,
-                                                  args.threads)
+            n, wall, steps, done = whole_ensemble(members, args.tiny, seconds, args.threads)
             rows.append((label, "gpu", n, f"{1e3 * wall / max(steps, 1):.3f}", steps,
                          f"{done}/{members} completed: {wall:.1f} s for "
-                         f"{args.ensemble_seconds:g} simulated s through `sloshsph ensemble` "
+                         f"{seconds:g} simulated s through `sloshsph ensemble` "
                          "(measured whole, per batch step)"))
         except Exception as e:  # noqa: BLE001
             rows.append((label, "gpu", "-", "-", "-", f"error: {type(e).__name__}: {e}"))
