@@ -37,6 +37,12 @@ def test_the_statistics_are_numpys_with_ddof_1_and_a_failed_member_left_out():
     assert one["mean"][0] == 1.0 and np.isnan(one["std"][0]) and np.isnan(one["sem"][0])
 
 
+def test_members_without_a_complete_period_give_empty_statistics_of_every_kind():
+    # a run shorter than one forcing period has no period maxima: (members, probes, 0)
+    s = spread(np.full((2, 3, 0), np.nan))
+    assert all(np.shape(s[k]) == (3, 0) for k in s), {k: np.shape(v) for k, v in s.items()}
+
+
 def test_period_maxima_and_their_phases_on_a_sine():
     T, dt = 2.0, 0.005
     t = np.arange(0, 4 * T + dt / 2, dt)

@@ -43,7 +43,10 @@ def spread(values, axis: int = 0) -> dict[str, np.ndarray]:
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN slices, n < 2: NaN
         mean = np.nanmean(v, axis=0)
         std = np.where(n > 1, np.nanstd(v, axis=0, ddof=1), np.nan)
-        q05, q50, q95 = np.nanquantile(v, [0.05, 0.5, 0.95], axis=0)
+        if v.size:
+            q05, q50, q95 = np.nanquantile(v, [0.05, 0.5, 0.95], axis=0)
+        else:  # numpy drops the quantiles' axis of an empty array (no complete period)
+            q05 = q50 = q95 = np.full(v.shape[1:], np.nan)
         lo, hi = np.nanmin(v, axis=0), np.nanmax(v, axis=0)
     return {"mean": mean, "std": std, "sem": std / np.sqrt(np.maximum(n, 1)), "q05": q05,
             "q50": q50, "q95": q95, "min": lo, "max": hi, "range": hi - lo, "n": n}
