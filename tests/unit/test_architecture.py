@@ -109,6 +109,11 @@ def test_config_reads_down_sections_derived_schema():
     assert "sloshsph.config.derived" in GRAPH["sloshsph.config.schema"]
     assert not {"sloshsph.config.derived", "sloshsph.config.schema"} & GRAPH_WITH_ANNOTATIONS[
         "sloshsph.config.sections"]
+    # the schema's other sections (numerics, recording) build on the shared base, and the
+    # schema, which gathers them into Config, on them: no arrow back to the schema
+    for module in ("base", "numerics", "recording"):
+        assert "sloshsph.config.schema" not in GRAPH_WITH_ANNOTATIONS[f"sloshsph.config.{module}"]
+    assert {"sloshsph.config.numerics", "sloshsph.config.recording"} <= GRAPH["sloshsph.config.schema"]
 
 
 _BASE = {"constants", "errors", "registry", "version"}  # leaves anything may import

@@ -1,6 +1,9 @@
 """Configuration of a run (README, Configuration), in rooms:
 
 * ``schema``: the pydantic sections, their keys, defaults and checks; ``validate``;
+* ``numerics``: the ``[numerics]`` section (re-exported by ``schema``);
+* ``recording``: the probes, pressure, output, checkpoint and watchdog sections (likewise);
+* ``base``: what every section model shares (strict, frozen, exclusive keys resolved);
 * ``layers``: dotted-key overrides, ``--set`` options, the exclusive groups;
 * ``loading``: built-in cases, TOML files and run folders read as a Config;
 * ``formats``: the run folder's format version and the migration of older ones;

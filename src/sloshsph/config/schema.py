@@ -3,79 +3,35 @@
 Every key has a default, a unit in its description (README, Configuration, lists them)
 and bounds; a Config is frozen once validated, because it is what was run. Validation
 happens once, on the merged layers (:func:`validate`), and its errors name the dotted key.
+
+The sections of the tank, the fluid, its motion and start, and the run's length are
+here, with Config and its checks across sections; the numerics section is in
+``numerics``, what a run records and watches (probes, pressure, output, checkpoint,
+watchdog) in ``recording``, the base every section shares in ``base``. Their names are
+re-exported here: ``from sloshsph.config.schema import NumericsConfig`` keeps working.
 """
 
 from __future__ import annotations
 
 import math
 import types
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any, ClassVar, Literal, Union, get_args, get_origin
 
-from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator,
-                      model_validator)
+from pydantic import Field, PrivateAttr, ValidationError, field_validator, model_validator
 
 from ..constants import GRAVITY, STEADY_MIN_PERIODS, STEADY_RTOL
 from ..errors import ConfigError
+from .base import _Section
 from .derived import Derived, derive, fill_depth, initial_tilt, pivot
 from .layers import EXCLUSIVE_GROUPS, alternatives_message, apply_overrides, set_string_key_rule
 from .messages import from_validation_error
+from .numerics import CUDA_NUMERICS, TEST_DEFAULTS, NumericsConfig  # noqa: F401 (re-exported)
+from .recording import (ON_WALL_TOLERANCE, CheckpointConfig, OutputConfig,  # noqa: F401
+                        PressureConfig, ProbesConfig, WatchdogConfig, _wall_point_problem)
 from .table import MotionTable, read_motion_table
 
 __all__ = ["Config", "validate"]
-
-
-def _registered(what: str, name: str, registered: Sequence[str]) -> str:
-    """``name`` if it is registered; the ValueError names the registered ones."""
-    if name not in registered:
-        raise ValueError(f"unknown {what} {name!r}; registered: {', '.join(registered)}")
-    return name
-
-
-_MODEL_CONFIG = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
-"""Unknown keys are errors; a config never changes after validation (it is what was run).
-Strict types: TOML says what type a value is, so ``length = true``, ``length = "1.5"`` or
-``vtk = 1`` are wrong types, not values to convert (an integer is still a float)."""
-
-
-class _Section(BaseModel):
-    model_config = _MODEL_CONFIG
-    _section: ClassVar[str] = ""  # this model's table name, for its EXCLUSIVE_GROUPS
-
-    @model_validator(mode="before")
-    @classmethod
-    def _choose_alternatives(cls, data: Any) -> Any:
-        """Within each group the given member wins; the default member applies if none is."""
-        if not isinstance(data, Mapping):
-            return data  # a type error, reported by pydantic
-        data = dict(data)
-        for name, value in data.items():  # numpy values from Python callers: plain types
-            if type(value).__module__ == "numpy" and hasattr(value, "tolist"):
-                data[name] = value.tolist()
-        for name, info in cls.model_fields.items():  # TOML arrays are lists; strict wants tuples
-            if isinstance(data.get(name), list) and _is_tuple(info.annotation):
-                data[name] = tuple(data[name])
-        for group in EXCLUSIVE_GROUPS:
-            section, _ = group[0].split(".")
-            if section != cls._section:
-                continue
-            names = [k.split(".")[1] for k in group]
-            given = [n for n in names if data.get(n) is not None]
-            if len(given) > 1:
-                raise ConfigError(alternatives_message(group, given, ""), key=f"{section}.{given[0]}")
-            for n in names:
-                if given and n not in given:
-                    data[n] = None
-                elif not given:
-                    data.pop(n, None)  # explicit None everywhere: fall back to the default
-        return data
-
-
-def _is_tuple(annotation: Any) -> bool:
-    if get_origin(annotation) is tuple:
-        return True
-    return (get_origin(annotation) in (Union, types.UnionType)
-            and any(_is_tuple(a) for a in get_args(annotation)))
 
 
 class Block(_Section):
@@ -196,134 +152,6 @@ class InitialConfig(_Section):
     )
 
 
-TEST_DEFAULTS: dict[str, Any] = {}
-"""Testing hook, not a setting: ``numerics`` values that replace the schema's defaults
-for every key a case file or override does not give (``courant``: the default integrator's,
-rk4). Empty, and so without effect, except in a pytest process started with
-``SLOSHSPH_MUTANT=<variant>``: tests/conftest.py fills it from tests/mutants.py, and
-``make mutants`` (scripts/mutants.py) runs the validation tiers so, one variant at a time.
-Nothing outside the test suite reads that variable."""
-
-
-class NumericsConfig(_Section):
-    """Discretisation of the corrected SPH scheme (docs/method.md)."""
-
-    _section: ClassVar[str] = "numerics"
-
-    scheme: str = Field("csph", description="right-hand side by registered name (particles or depth-averaged)")
-    cells: int = Field(400, ge=16, le=100000, description="1, finite-volume cells over L of the depth-averaged schemes")
-    integrator: str = Field("rk4", description="time integrator by registered name")
-    time_stepping: Literal["stages", "frozen"] = Field(
-        "stages", description="integrator stages: configuration work at each (stages) or the first (frozen)"
-    )
-    kernel: Literal["gaussian", "wendland"] = Field(
-        "gaussian", description="smoothing kernel: gaussian (support 3h) or wendland (2h)"
-    )
-    particles_per_depth: int | None = Field(
-        20, ge=4, description="1, particles across the fill depth, dx = H/N (or give dx)"
-    )
-    dx: float | None = Field(None, gt=0, description="m, particle spacing")
-    smoothing_ratio: float = Field(1.33, ge=1.0, le=3.0, description="1, h/dx")
-    sound_speed_factor: float = Field(
-        10.0, ge=1, description="1, c0 = factor (2 sqrt(g H) + U), U the largest wall speed"
-    )
-    courant: float = Field(2.0, gt=0, le=2.8, description="1, dt = courant h/(c0 + max|u|) (M14); default the integrator's")
-    viscosity_alpha: float = Field(0.02, ge=0, description="1, artificial viscosity alpha, nu = alpha h c0/8")
-    mls_condition_max: float = Field(
-        4.0, ge=1, description="1, MLS correction only below this moment-matrix condition number"
-    )
-    filter: Literal["mls", "delta", "none"] = Field(
-        "delta", description="density filter: MLS re-initialisation, delta diffusion (M10) or none"
-    )
-    pressure_gradient: Literal["mls", "symmetric"] = Field(
-        "symmetric", description="set A momentum: MLS-corrected gradient (M7) or symmetric sum (M6)"
-    )
-    delta: float = Field(0.1, ge=0, le=1, description='1, delta-SPH coefficient of the "delta" filter (M10)')
-    volume_relaxation: float = Field(
-        300.0, ge=0, description="h/c0, relaxation time of the particle volumes (M10b; 0 = off)"
-    )
-    filter_interval: int = Field(1, ge=1, description='steps, between MLS density re-initialisations (filter = "mls")')
-    shifting: Literal["none", "fickian"] = Field(
-        "fickian", description="particle shifting: Fickian (delta+-SPH, M16) or none"
-    )
-    shifting_coefficient: float = Field(
-        1.0, gt=0, le=10, description="1, C of the shifting law M16"
-    )
-    wall_contact: float = Field(
-        0.25, ge=0, le=0.5, description="1, free-slip contact distance in dx (M11b; 0 = off)"
-    )
-    wall_contact_stages: Literal["none", "tension", "all"] = Field(
-        "tension", description="which particles the contact holds at every integrator stage"
-    )
-
-    @property
-    def relaxes_volumes(self) -> bool:
-        """Whether M10b acts: on, and not replaced by the "mls" filter's re-initialisation."""
-        return self.volume_relaxation > 0.0 and self.filter != "mls"
-
-    @field_validator("wall_contact_stages", mode="before")
-    @classmethod
-    def _stages_from_bool(cls, value):
-        # the key was a switch before it had a tension-only form
-        if isinstance(value, bool):
-            return "all" if value else "none"
-        return value
-
-    filter_condition_max: float = Field(
-        20.0, ge=1, description="1, the filters use MLS up to this condition number"
-    )
-
-    @field_validator("scheme")
-    @classmethod
-    def _registered_scheme(cls, name: str) -> str:
-        from ..schemes import names  # the registry; imported here so config loads first
-
-        return _registered("scheme", name, names())
-
-    @field_validator("integrator")
-    @classmethod
-    def _registered_integrator(cls, name: str) -> str:
-        from ..integrators import names
-
-        return _registered("integrator", name, names())
-
-    @model_validator(mode="before")
-    @classmethod
-    def _integrators_courant(cls, data: Any) -> Any:
-        """No courant given: the chosen integrator's default (rk4 2.0, symplectic 0.5;
-        docs/method.md §C7), so that choosing an integrator alone is safe. Keys not given
-        take TEST_DEFAULTS first (empty outside the test suite's mutant runs)."""
-        if isinstance(data, Mapping) and TEST_DEFAULTS:
-            data = {**{k: v for k, v in TEST_DEFAULTS.items() if k != "courant"}, **data}
-            if ("courant" in TEST_DEFAULTS and "courant" not in data
-                    and data.get("integrator", "rk4") == "rk4"):  # the default integrator's
-                data["courant"] = TEST_DEFAULTS["courant"]
-        if isinstance(data, Mapping) and "courant" not in data:
-            from ..integrators import get_integrator, names
-
-            name = data.get("integrator", "rk4")
-            if name in names():
-                data = {**data, "courant": get_integrator(name).default_courant}
-        return data
-
-    @model_validator(mode="after")
-    def _courant_within_stability(self):
-        from ..integrators import get_integrator
-
-        limit = get_integrator(self.integrator).courant_limit
-        if self.courant > limit:
-            raise ValueError(
-                f"numerics.courant = {self.courant:g} exceeds the stability limit {limit:g} of "
-                f"integrator {self.integrator!r} on the imaginary axis (docs/method.md §9)")
-        return self
-
-
-#: the numerics choices run.device = "cuda" implements (src/sloshsph/gpu/): the defaults;
-#: the continuous coefficients (courant, delta, h/dx, ...) are free
-CUDA_NUMERICS = {"scheme": "csph", "integrator": "rk4", "time_stepping": "stages",
-                 "kernel": "gaussian", "filter": "delta", "pressure_gradient": "symmetric",
-                 "shifting": "fickian", "wall_contact_stages": "tension"}
-
 
 class RunConfig(_Section):
     """How long to run, and on how many cores."""
@@ -344,102 +172,6 @@ class RunConfig(_Section):
     steady_probes: tuple[float, ...] | None = Field(
         None, min_length=1, description="m, the probes among probes.x that must be steady (default all)")
 
-
-class ProbesConfig(_Section):
-    """Wave probes: free-surface elevation at fixed x in tank axes."""
-
-    x: tuple[float, ...] = Field((0.01, 0.05, 0.95, 0.99), min_length=1, description="m, probe positions from the left wall")
-    interval: float = Field(0.005, gt=0, description="s, between probe samples")
-
-
-#: m, how far a pressure sensor may lie from the wall it is on (a wall coordinate typed in
-#: decimal is exact to far better; the estimator M17 does not see 1e-9 m)
-ON_WALL_TOLERANCE = 1e-9
-
-
-class PressureConfig(_Section):
-    """Wall-pressure sensors and wall loads (docs/method.md §15): pressure.nc at the points,
-    loads.nc from the pressure integrated along the walls, both every interval. Nothing is
-    recorded without a [pressure] table."""
-
-    interval: float = Field(0.005, gt=0, description="s, between pressure and load samples")
-    radius: float | None = Field(
-        None, gt=0, description="m, sensor averaging radius (M17; default the kernel support)"
-    )
-    loads: bool = Field(True, description="also write loads.nc: force and moment of the liquid on the tank (M18)")
-    points: tuple[tuple[float, float], ...] = Field(
-        (), description="m, [[x, y], ...] sensor positions in tank coordinates, on a wall"
-    )
-
-    @field_validator("points", mode="before")
-    @classmethod
-    def _pairs_as_tuples(cls, value: Any) -> Any:
-        if isinstance(value, (list, tuple)):  # TOML arrays are lists; strict wants tuples
-            return tuple(tuple(v) if isinstance(v, list) else v for v in value)
-        return value
-
-
-def _wall_point_problem(x: float, y: float, length: float, height: float) -> str | None:
-    """Why (x, y) is not on a wall of the tank [0, L] x [0, Ht] (None if it is)."""
-    tol = ON_WALL_TOLERANCE
-    if not (-tol <= x <= length + tol and -tol <= y <= height + tol):
-        return f"is outside the tank [0, {length}] x [0, {height}] m"
-    distances = {"left wall (x = 0)": abs(x), f"right wall (x = {length})": abs(length - x),
-                 "bottom (y = 0)": abs(y), f"lid (y = {height})": abs(height - y)}
-    wall, d = min(distances.items(), key=lambda item: item[1])
-    if d > tol:
-        return f"is not on a wall: {d:.6g} m from the nearest, the {wall}"
-    return None
-
-
-class OutputConfig(_Section):
-    """What the run folder receives, and how often."""
-
-    snapshot_interval: float = Field(0.05, ge=0, description="s, between particle snapshots (0 = none)")
-    surface_interval: float = Field(0.01, ge=0, description="s, between free-surface profiles eta(x) (0 = none)")
-    surface_spacing: float | None = Field(
-        None, gt=0, description="m, spacing of the eta(x) grid (default 2 dx)"
-    )
-    vtk: bool = Field(False, description="also write ParaView files (vtk/)")
-
-
-class CheckpointConfig(_Section):
-    """When the run folder receives checkpoint.npz, the state a run resumes from
-    (``sloshsph run --resume RUN``). A checkpoint is also written when a run is
-    interrupted (SIGINT, SIGTERM) and when it ends."""
-
-    interval: float = Field(0.0, ge=0, description="s, of simulated time between checkpoints (0 = none)")
-    wall_interval: float = Field(60.0, ge=0, description="s, of wall-clock time between checkpoints (0 = none)")
-
-
-class WatchdogConfig(_Section):
-    """Limits that stop a run going unstable, with a message naming the cause, the time and
-    the particle, and the state saved to failed_state.npz. The defaults never stop the
-    built-in cases (measured: README, Reliability)."""
-
-    density_band: tuple[float, float] = Field(
-        (0.8, 1.2), description="1, stop when a particle's density leaves [lo, hi] times rho0"
-    )
-    max_speed_over_c0: float = Field(
-        0.5, gt=0, description="1, stop when max|u|/c0 exceeds this"
-    )
-    outside_distance: float = Field(
-        0.0, ge=0, description="m, stop when a particle ends this far outside the tank"
-    )
-    reflected_fraction: float = Field(
-        0.1, gt=0, le=1, description="1, stop when the safety net mirrors more than this fraction"
-    )
-    dt_min_ratio: float = Field(
-        1e-3, gt=0, lt=1, description="1, stop when dt falls below this fraction of courant h/c0"
-    )
-
-    @model_validator(mode="after")
-    def _band_contains_one(self) -> WatchdogConfig:
-        lo, hi = self.density_band
-        if not 0.0 < lo < 1.0 < hi:
-            raise ConfigError(f"[{lo}, {hi}] must satisfy 0 < lo < 1 < hi (times rho0)",
-                              key="watchdog.density_band")
-        return self
 
 
 class Config(_Section):

@@ -1,0 +1,7 @@
+"""``python -m sloshsph.cli``: the ``sloshsph`` command."""
+
+import sys
+
+from sloshsph.cli import main
+
+sys.exit(main())
