@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 
-.PHONY: run test install validate clean check mutants
+.PHONY: run test install validate clean check mutants gpu-compile
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -42,9 +42,21 @@ validate: $(VENV)/.test-deps
 check: $(VENV)/.test-deps
 	$(BIN)/python -m pytest -q tests/unit tests/conservation
 
+# every CUDA kernel compiled to PTX by numba-cuda's real compiler, no GPU needed
+# (scripts/gpu_compile.py), in a venv of its own: numba-cuda replaces numba's CUDA target
+# and brings NVVM (about 1.2 GB)
+$(VENV)-gpu/.deps: pyproject.toml
+	$(PYTHON) -m venv $(VENV)-gpu
+	$(VENV)-gpu/bin/pip install --quiet --upgrade pip
+	$(VENV)-gpu/bin/pip install --quiet -e ".[gpu]" "numba-cuda[cu12]"
+	touch $@
+
+gpu-compile: $(VENV)-gpu/.deps
+	$(VENV)-gpu/bin/python scripts/gpu_compile.py
+
 # the environment and build products only; results (runs/, sweeps/) are never deleted
 clean:
-	rm -rf $(VENV) build src/*.egg-info site
+	rm -rf $(VENV) $(VENV)-gpu build src/*.egg-info site
 
 # the documentation site into site/ (MkDocs, strict; opens offline from site/index.html);
 # docs-check also screenshots it with headless Chromium (docs/screenshots/)
