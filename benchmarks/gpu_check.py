@@ -20,9 +20,11 @@ Needs numba and numba-cuda (no package index: nothing is installed). In order:
    C47 at 20 per depth over ``--periods`` periods on the GPU, measured whole, and a
    whole 16-member ensemble of it through ``sloshsph ensemble`` (one device pool, every
    member's run folder) over ``--ensemble-seconds``;
-6. the issue's targets, projected from these (the cost model's step count of C47 at 20
+6. the cost model's GPU constants (``sloshsph.cost.calibrate_device``: a step's time as
+   fixed + per particle x particles), as ``--dry-run --calibrate`` would cache them;
+7. the issue's targets, projected from these (the cost model's step count of C47 at 20
    per depth over 20 periods times a measured step) and marked as projections;
-7. one table, last.
+8. one table, last.
 
 ``--budget`` (s, default 420) skips what would start after it; a missing piece (no numba
 CUDA target, no device) is reported and the CPU's rows still run. ``--simulate`` sets
@@ -377,6 +379,17 @@ def main(argv=None) -> int:
         except Exception as e:  # noqa: BLE001
             rows.append((label, "gpu", "-", "-", "-", f"error: {type(e).__name__}: {e}"))
         print(f"{label} gpu: {rows[-1][2:]}", flush=True)
+    if usable and not args.tiny and clock.left() > 0:  # the dry run's GPU constants
+        try:
+            from sloshsph.cost import calibrate_device
+
+            g = calibrate_device(seconds=2.0, save=False).device
+            rows.append(("cost model", "gpu", "-", f"{1e3 * g.fixed:.3f}", "-",
+                         f"a step = {1e3 * g.fixed:.3f} ms + {1e9 * g.per_particle:.3f} ns x "
+                         "particles (calibrate_device, C47 at 20 and 60 per depth)"))
+        except Exception as e:  # noqa: BLE001
+            rows.append(("cost model", "gpu", "-", "-", "-", f"error: {type(e).__name__}: {e}"))
+        print(f"cost model gpu: {rows[-1][2:]}", flush=True)
     rows.extend(targets(rows, members, args.tiny))
     print("\n| size | path | particles | ms per step | steps timed | note |")
     print("|---|---|---|---|---|---|")

@@ -24,6 +24,12 @@ Pure arithmetic on a validated configuration (no numba, no scipy), so that ``slo
 * peak memory: a baseline for the interpreter and libraries plus bytes per particle and per
   neighbour-list entry (counted from the arrays csph and the integrator hold).
 
+On the GPU (``run.device = "cuda"``) a step's time is not the pairs' over the threads: at
+a few thousand particles it is the launches', at a million the memory's. It is taken as
+fixed + per particle x particles, both measured on this machine's GPU
+(``calibrate_device``, cached beside the CPU's constants); without that measurement the
+wall time is unknown, and the estimate says so rather than give the CPU's.
+
 The estimate is the start's: a run whose sloshing brings many particles to the walls, or
 whose impacts raise max|u| above the estimate, takes longer (benchmarks/cost_model.py
 measures it against real runs).
@@ -99,6 +105,7 @@ class CostEstimate:
     constant_source: str    # "calibrated on this machine ..." or "stated constant ..."
     wall_time: float        # s
     memory: float           # bytes, peak resident
+    device: str = "cpu"     # run.device: "cuda" times a step by the GPU's constants
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -114,14 +121,18 @@ class CostEstimate:
         return size + [
             f"expected steps {self.steps} (dt about {self.dt:.3g} s at max|u| about "
             f"{self.umax:.2g} m/s, {self.evaluations_per_step} evaluations per step)",
-            f"estimated wall time {format_duration(self.wall_time)} on {self.threads} "
-            f"thread{'s' if self.threads != 1 else ''} ({self.constant_source})",
+            (f"estimated wall time {format_duration(self.wall_time)} on the GPU "
+             f"({self.constant_source})" if self.device == "cuda" else
+             f"estimated wall time {format_duration(self.wall_time)} on {self.threads} "
+             f"thread{'s' if self.threads != 1 else ''} ({self.constant_source})"),
             f"peak memory about {format_bytes(self.memory)}",
         ]
 
 
 def format_duration(seconds: float) -> str:
-    """'45 s', '12 min', '3.4 h'."""
+    """'45 s', '12 min', '3.4 h'; 'unknown' for NaN (a GPU without a calibration)."""
+    if math.isnan(seconds):
+        return "unknown"
     if seconds < 90:
         return f"{seconds:.0f} s"
     if seconds < 5400:
@@ -306,12 +317,37 @@ def estimate(cfg, constants: "Constants | None" = None, threads: int | None = No
                         settled=expected_umax(cfg, d)[2])
     umax = u_of_t(d.duration)
     dt = dt_at(d.duration)
-    wall = (RUN_OVERHEAD_SECONDS + c.startup(n.scheme)
-            + steps * stages * fluid * listed * c.pair_seconds / speedup)
     memory = (BASELINE_MEMORY + fluid * BYTES_PER_PARTICLE
               + (fluid + ghosts) * BYTES_PER_BUFFERED + fluid * listed * BYTES_PER_NEIGHBOUR)
+    if cfg.run.device == "cuda":
+        g = c.device
+        wall = (math.nan if g is None else RUN_OVERHEAD_SECONDS + g.startup
+                + steps * g.step_seconds(fluid))
+        source = (f"{g.source}: {1e3 * g.step_seconds(fluid):.3g} ms a step" if g else
+                  "no GPU measured on this machine: `sloshsph run --dry-run --calibrate "
+                  "--set run.device=cuda` measures one")
+        return CostEstimate(cfg.name, n.scheme, fluid, ghosts, 0, neighbours, listed, dt,
+                            umax, steps, stages, threads, math.nan, source, wall, memory,
+                            device="cuda")
+    wall = (RUN_OVERHEAD_SECONDS + c.startup(n.scheme)
+            + steps * stages * fluid * listed * c.pair_seconds / speedup)
     return CostEstimate(cfg.name, n.scheme, fluid, ghosts, 0, neighbours, listed, dt, umax,
                         steps, stages, threads, c.pair_seconds, c.source, wall, memory)
+
+
+def batched_wall_time(estimates, constants: "Constants") -> float:
+    """The wall time of GPU members run in one pool (docs/gpu.md): members of one particle
+    count share a batch, whose step costs the GPU's step at their particles together;
+    each batch steps as long as its longest member; NaN without the GPU's constants."""
+    g = constants.device
+    if g is None:
+        return math.nan
+    groups: dict = {}
+    for e in estimates:
+        groups.setdefault(e.particles, []).append(e)
+    return RUN_OVERHEAD_SECONDS + g.startup + sum(
+        max(e.steps for e in group) * g.step_seconds(sum(e.particles for e in group))
+        for group in groups.values())
 
 
 # --------------------------------------------------------------------- calibration
@@ -326,10 +362,25 @@ class Constants:
     cell_seconds: dict
     source: str
     startup_seconds: dict | None = None  # by scheme: the first step's loading of the kernels
+    device: "DeviceConstants | None" = None  # this machine's GPU, if measured
 
     def startup(self, scheme: str) -> float:
         table = self.startup_seconds or STATED_STARTUP_SECONDS
         return float(table.get(scheme, max(table.values())))
+
+
+@dataclass(frozen=True)
+class DeviceConstants:
+    """A GPU step's wall time as ``fixed + per_particle x particles`` (s), fitted to two
+    sizes of C47 (``calibrate_device``), its first step's extra seconds, and its source."""
+
+    fixed: float
+    per_particle: float
+    startup: float
+    source: str
+
+    def step_seconds(self, particles: int) -> float:
+        return self.fixed + self.per_particle * particles
 
 
 STATED = Constants(STATED_PAIR_SECONDS, dict(STATED_CELL_SECONDS),
@@ -365,11 +416,22 @@ def load_constants() -> Constants:
     """This machine's cached calibration, or the stated constants."""
     try:
         data = json.loads(cache_file().read_text())
+    except (OSError, ValueError):
+        return STATED
+    device = None
+    try:
+        g = data["device"]
+        device = DeviceConstants(float(g["fixed"]), float(g["per_particle"]),
+                                 float(g["startup"]), f"measured on {g['name']} {g['when']}")
+    except (KeyError, TypeError, ValueError):
+        pass
+    try:
         return Constants(float(data["pair_seconds"]), dict(data["cell_seconds"]),
                          f"calibrated on this machine {data['when']}",
-                         dict(data["startup_seconds"]))
-    except (OSError, ValueError, KeyError, TypeError):
-        return STATED
+                         dict(data["startup_seconds"]), device)
+    except (KeyError, TypeError, ValueError):
+        return Constants(STATED.pair_seconds, STATED.cell_seconds, STATED.source,
+                         STATED.startup_seconds, device)
 
 
 def _time_steps(cfg, seconds: float) -> tuple[float, float, object]:
@@ -411,9 +473,52 @@ def calibrate(seconds: float = 1.5, save: bool = True) -> Constants:
         cell[scheme] = per / (2 * dmodel.state.n)
     when = time.strftime("%Y-%m-%d", time.gmtime())
     if save:
-        path = cache_file()
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(dict(pair_seconds=pair, cell_seconds=cell,
-                                        startup_seconds=startups, when=when,
-                                        machine=machine_key()), indent=1))
-    return Constants(pair, cell, f"calibrated on this machine {when}", startups)
+        _save(dict(pair_seconds=pair, cell_seconds=cell, startup_seconds=startups, when=when,
+                   machine=machine_key()))
+    return Constants(pair, cell, f"calibrated on this machine {when}", startups,
+                     load_constants().device)
+
+
+#: C47's particles per depth of the two sizes ``calibrate_device`` times (about 6,700
+#: and 60,000 particles: launch-bound and beyond)
+DEVICE_SIZES = (20, 60)
+
+
+def calibrate_device(seconds: float = 3.0, save: bool = True, sizes=DEVICE_SIZES,
+                     overrides=None) -> Constants:
+    """Measure this machine's GPU: C47 at ``sizes`` particles per depth on the device
+    for about ``seconds`` each, a step's time fitted as fixed + per particle x particles;
+    cached beside the CPU's constants (``load_constants``)."""
+    from .config import load_config
+
+    points = []
+    startup = 0.0
+    for ppd in sizes:
+        cfg = load_config("C47", {"numerics.particles_per_depth": ppd, "run.device": "cuda",
+                                  **(overrides or {})})
+        per, first, model = _time_steps(cfg, seconds)
+        points.append((model.state.n, per))
+        startup = max(startup, first)
+    (n0, t0), (n1, t1) = points[0], points[-1]
+    per_particle = max(0.0, (t1 - t0) / (n1 - n0)) if n1 != n0 else 0.0
+    fixed = max(0.0, t0 - per_particle * n0)
+    name = model.device_name
+    when = time.strftime("%Y-%m-%d", time.gmtime())
+    if save:
+        _save(dict(device=dict(fixed=fixed, per_particle=per_particle, startup=startup,
+                               name=name, when=when)))
+    c = load_constants()
+    return Constants(c.pair_seconds, c.cell_seconds, c.source, c.startup_seconds,
+                     DeviceConstants(fixed, per_particle, startup, f"measured on {name} {when}"))
+
+
+def _save(entries: dict) -> None:
+    """The cache file with ``entries`` replacing its own (the CPU's or the GPU's)."""
+    path = cache_file()
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        data = {}
+    data.update(entries)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data, indent=1))

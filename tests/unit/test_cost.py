@@ -148,3 +148,46 @@ def test_calibration_cache_round_trip(tmp_path, monkeypatch):
     assert "calibrated on this machine" in c.source
     path.write_text("{not json")
     assert cost.load_constants() is cost.STATED
+
+
+def test_a_gpu_run_without_a_gpu_calibration_has_no_wall_time_and_says_how_to_get_one():
+    cfg = load_config("C47", {"run.device": "cuda", "numerics.particles_per_depth": 10})
+    est = cost.estimate(cfg, CONSTANTS)  # the CPU's constants alone: nothing for the GPU
+    assert est.device == "cuda" and math.isnan(est.wall_time)
+    assert est.steps == cost.estimate(load_config("C47", {"numerics.particles_per_depth": 10}),
+                                      CONSTANTS).steps  # the same steps on either device
+    line = next(x for x in est.lines() if "wall time" in x)
+    assert "unknown on the GPU" in line and "--calibrate --set run.device=cuda" in line
+
+
+def test_the_gpu_step_is_fitted_to_two_sizes_cached_and_batched(tmp_path, monkeypatch):
+    # a fake GPU whose step takes 2 ms + 10 ns per particle, and 5 s to load its kernels
+    monkeypatch.setenv(cost.CACHE_ENV, str(tmp_path))
+
+    class Fake:
+        device_name = "a fake GPU"
+
+        def __init__(self, n):
+            self.state = type("S", (), {"n": n})()
+
+    def timed(cfg, seconds):
+        n = {20: 6660, 60: 60000}[cfg.numerics.particles_per_depth]
+        return 2e-3 + 1e-8 * n, 5.0, Fake(n)
+
+    monkeypatch.setattr(cost, "_time_steps", timed)
+    fitted = cost.calibrate_device(seconds=0.0).device
+    assert fitted.fixed == pytest.approx(2e-3, rel=1e-9)
+    assert fitted.per_particle == pytest.approx(1e-8, rel=1e-9)
+    cached = cost.load_constants()  # the GPU's entry read back beside the CPU's (stated)
+    assert cached.device.per_particle == pytest.approx(1e-8, rel=1e-9)
+    assert "a fake GPU" in cached.device.source and cached.pair_seconds == cost.STATED_PAIR_SECONDS
+    cfg = load_config("C47", {"run.device": "cuda", "numerics.particles_per_depth": 10})
+    est = cost.estimate(cfg, cached)
+    step = 2e-3 + 1e-8 * est.particles
+    assert est.wall_time == pytest.approx(cost.RUN_OVERHEAD_SECONDS + 5.0 + est.steps * step,
+                                          rel=1e-9)
+    # four such members in one batch: one step of 4 x the particles, as long as the longest
+    assert cost.batched_wall_time([est] * 4, cached) == pytest.approx(
+        cost.RUN_OVERHEAD_SECONDS + 5.0 + est.steps * (2e-3 + 4e-8 * est.particles), rel=1e-9)
+    assert math.isnan(cost.batched_wall_time([est], CONSTANTS))
+    assert cost.format_duration(math.nan) == "unknown"

@@ -111,7 +111,7 @@ def _dry_run_one(cfg, args: argparse.Namespace) -> int:
     """``run CASE --dry-run``: the cost estimate; runs nothing, writes no folder."""
     from sloshsph.cost import estimate
 
-    est = estimate(cfg, _constants(args))
+    est = estimate(cfg, _constants(args, cfg.run.device))
     print(f"{PROG}: dry run of {cfg.name} (nothing run, nothing written)")
     for line in est.lines():
         print(f"  {line}")

@@ -16,29 +16,38 @@ from .common import PROG, _calibrate_alone, _constants, _error
 def _dry_run_sweep(sweep, args: argparse.Namespace) -> int:
     """``sweep/rao/converge --dry-run``: each member's estimate and the sweep's, on the
     workers a local cluster would start (one per core, at most one per member)."""
-    from sloshsph.cost import estimate, format_bytes, format_duration
+    from sloshsph.cost import batched_wall_time, estimate, format_bytes, format_duration
     from sloshsph.sweeps.execution import _host_cores
 
     members = sweep.members
     cores = _host_cores()[1]
     workers = max(1, min(cores, len(members)))
     threads = max(1, cores // workers)  # run_sweep's numba threads per member
-    constants = _constants(args)
+    devices = {m.config.run.device for m in members}
+    constants = _constants(args, "cuda" if "cuda" in devices else "cpu")
     print(f"{PROG}: dry run of {len(members)} members into {sweep.out} on {workers} local "
           f"worker{'s' if workers != 1 else ''} of {threads} thread{'s' if threads != 1 else ''} "
           "(nothing run, nothing written)")
-    walls = []
+    walls, on_device = [], []
     for m in members:
         est = estimate(m.config, constants, threads=m.config.run.threads or threads)
-        walls.append(est.wall_time)
+        (on_device if est.device == "cuda" else walls).append(est)
         size = f"{est.particles} particles" if est.particles else f"{est.cells} cells"
         print(f"  {m.name}: {size}, {est.steps} steps, estimated wall time "
-              f"{format_duration(est.wall_time)}, peak memory {format_bytes(est.memory)}")
-    # members taken in turn by the workers: at least the longest, at least the share
-    total = max(max(walls, default=0.0), sum(walls) / workers)
-    print(f"  total: estimated wall time {format_duration(total)} on {workers} "
-          f"worker{'s' if workers != 1 else ''} ({format_duration(sum(walls))} of member "
-          f"time; {constants.source})")
+              f"{format_duration(est.wall_time)}"
+              + (" alone on the GPU" if est.device == "cuda" else "")
+              + f", peak memory {format_bytes(est.memory)}")
+    if on_device:  # batched in one pool (docs/gpu.md), before the CPU members
+        print(f"  the {len(on_device)} GPU member{'s' if len(on_device) != 1 else ''} batched: "
+              f"estimated wall time {format_duration(batched_wall_time(on_device, constants))}"
+              f" ({on_device[0].constant_source.split(':')[0]})")
+    if walls:
+        times = [e.wall_time for e in walls]
+        # members taken in turn by the workers: at least the longest, at least the share
+        total = max(max(times), sum(times) / workers)
+        print(f"  total: estimated wall time {format_duration(total)} on {workers} "
+              f"worker{'s' if workers != 1 else ''} ({format_duration(sum(times))} of member "
+              f"time; {constants.source})")
     return 0
 
 

@@ -136,17 +136,21 @@ class CudaModel(Model):
                                          np.asarray(ys, float), radius)
         return p
 
-    def describe(self) -> list[str]:
-        """``Model.describe`` and the device."""
+    @property
+    def device_name(self) -> str:
+        """The GPU's name (or the simulator's)."""
         from numba import config
 
         if config.ENABLE_CUDASIM:
-            where = "numba's CUDA simulator"
-        else:
-            name = cuda.get_current_device().name
-            where = name.decode() if isinstance(name, bytes) else str(name)
-        return super().describe() + [f"device: cuda ({where}), float64, neighbours by sorted "
-                                     "cell keys at every evaluation (docs/method.md §C19)"]
+            return "numba's CUDA simulator"
+        name = cuda.get_current_device().name
+        return name.decode() if isinstance(name, bytes) else str(name)
+
+    def describe(self) -> list[str]:
+        """``Model.describe`` and the device."""
+        return super().describe() + [f"device: cuda ({self.device_name}), float64, neighbours "
+                                     "by sorted cell keys at every evaluation (docs/method.md "
+                                     "§C19)"]
 
     # -- checkpoints ------------------------------------------------------------------------
     def snapshot(self) -> dict:
