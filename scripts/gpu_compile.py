@@ -15,7 +15,7 @@ GPU machine. This script closes that gap where there is no GPU, in two phases:
 It needs numba-cuda and NVVM (`pip install "numba-cuda[cu12]"`, as `make gpu-compile`
 does in a venv of its own), no driver and no device. Prints one line per kernel and exits
 1 if any fails to compile. What it cannot check: the launches themselves, memory, timing,
-and numba's reduction (``cuda.reduce``), which it compiles only as its device function.
+and nothing it does not see launched in the simulator run.
 """
 
 from __future__ import annotations
@@ -94,9 +94,7 @@ def record(path: str) -> None:
 def compile_all(seen: dict, cc: tuple[int, int]) -> int:
     """Phase 2: each recorded kernel to PTX; the number that failed."""
     import numba.cuda.dispatcher as dispatcher
-    from numba import cuda, types
-
-    from sloshsph.gpu import stepping
+    from numba import cuda
 
     class Target:  # a device function asks the current device for its capability
         compute_capability = cc
@@ -114,13 +112,7 @@ def compile_all(seen: dict, cc: tuple[int, int]) -> int:
         except Exception as e:  # noqa: BLE001  (each kernel's verdict, then the count)
             failed += 1
             print(f"FAIL  {module}.{name} {sig}: {type(e).__name__}: {e}", flush=True)
-    try:  # the reduction's operator (cuda.reduce builds its kernels around it)
-        cuda.compile_ptx(stepping._largest, (types.float64, types.float64), device=True, cc=cc)
-        print("ok    sloshsph.gpu.stepping._largest (device function of cuda.reduce)")
-    except Exception as e:  # noqa: BLE001
-        failed += 1
-        print(f"FAIL  sloshsph.gpu.stepping._largest: {type(e).__name__}: {e}")
-    print(f"{len(jobs) + 1 - failed} of {len(jobs) + 1} compiled for compute capability "
+    print(f"{len(jobs) - failed} of {len(jobs)} compiled for compute capability "
           f"{cc[0]}.{cc[1]}; {failed} failed")
     return failed
 

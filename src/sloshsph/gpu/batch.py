@@ -103,6 +103,9 @@ class DeviceBatch:
         self.stage = five()
         self.k = [five() for _ in range(4)]
         self.sq = cuda.device_array(n)
+        self._max_chunking = stepping.chunking(per)
+        self._max_part = cuda.device_array(self.m * self._max_chunking[1])
+        self._max_out = cuda.device_array(self.m)
         self.crossed = cuda.device_array(n, dtype=np.bool_)
         self.counts = cuda.device_array((self.m, 3), dtype=np.int64)
         # the current buffer's version (one more at each step and upload): the
@@ -112,7 +115,7 @@ class DeviceBatch:
         # from the step one by one, while the first to measure builds everyone's ghosts
         self.clock = [mb.t for mb in members]
         self._measured = -1
-        self._reduction = measure.ParticleReduction(per)
+        self._reduction = measure.ParticleReduction(per, self.m)
         self._checked: tuple | None = None
 
     # -- the state -------------------------------------------------------------------------
@@ -165,11 +168,11 @@ class DeviceBatch:
     def checks(self, m: int, band, outside_distance: float):
         """The watchdog's ParticleChecks of member m (model/checks.py): set A of the last
         evaluation, the ghost count of the last neighbourhood; kept until the next step."""
-        key = (self.version, m, tuple(band), float(outside_distance))
-        if self._checked is None or self._checked[0] != key:
-            self._checked = key, self._reduction(m, self.buffers[self.cur], self.device,
-                                                 band, outside_distance)
-        return self._checked[1]
+        key = (self.version, tuple(band), float(outside_distance))
+        if self._checked is None or self._checked[0] != key:  # every member's at once
+            self._checked = key, self._reduction(self.buffers[self.cur], self.device, band,
+                                                 outside_distance)
+        return self._checked[1][m]
 
     # -- one step ----------------------------------------------------------------------------
     def _rates(self, ts, st, k, first: bool = False) -> None:
@@ -183,10 +186,14 @@ class DeviceBatch:
                                              self.hold_contact, k[0], k[1])
 
     def _largest_norms(self, a, b) -> list[float]:
-        """Each member's max sqrt(a^2 + b^2) (NaN if any is NaN)."""
+        """Each member's max sqrt(a^2 + b^2) (NaN if any is NaN): three launches and one
+        copy for all members."""
         stepping.squares[launch(self.n)](self.n, a, b, self.sq)
-        return [math.sqrt(stepping.largest(self.sq[self._span(m)], init=0.0))
-                for m in range(self.m)]
+        chunk, cpm = self._max_chunking
+        stepping.member_max_chunks[launch(self._max_part.size)](self.per, chunk, cpm, self.sq,
+                                                                 self._max_part)
+        stepping.member_max_combine[launch(self.m)](self._max_part, cpm, self._max_out)
+        return [math.sqrt(v) for v in self._max_out.copy_to_host()]
 
     def set_a(self, m: int) -> np.ndarray:
         """Member m's set A (M16) of the last evaluation, on the host."""

@@ -151,16 +151,18 @@ def _larger(r, value, index, at, best):
 
 
 @cuda.jit
-def check_chunks(first, per, chunk, x, y, u, v, logj, mass, dv0, set_a, rho0, lo, hi, length,
+def check_chunks(per, chunk, cpm, x, y, u, v, logj, mass, dv0, set_a, rho0, lo, hi, length,
                  height, outside_distance, part):
-    """Row c of ``part``: the checks of particles [c chunk, (c + 1) chunk) of the member
-    whose particles are [first, first + per) (indices within the member)."""
+    """Row m cpm + j of ``part``: the checks of particles [j chunk, (j + 1) chunk) of member
+    m, whose particles are [m per, (m + 1) per) (indices within the member)."""
     c = cuda.grid(1)
     if c >= part.shape[0]:
         return
     r = part[c]
     _start_row(r)
-    for k in range(c * chunk, min((c + 1) * chunk, per)):
+    first = (c // cpm) * per
+    j = c % cpm
+    for k in range(j * chunk, min((j + 1) * chunk, per)):
         i = first + k
         rho = mass[i] / (dv0[i] * math.exp(logj[i]))  # ParticleState.density
         if rho < r[RHO_MIN]:
@@ -190,13 +192,16 @@ def check_chunks(first, per, chunk, x, y, u, v, logj, mass, dv0, set_a, rho0, lo
 
 
 @cuda.jit
-def combine_checks(part, first, per, image_offset, out):
-    """The member's row ``out`` from the chunks' rows, in chunk order, and its ghost count
-    (its particles' images: ``image_offset`` of the last neighbourhood)."""
-    if cuda.grid(1) != 0:
+def combine_checks(part, cpm, per, image_offset, rows):
+    """Member m's row ``rows[m]`` from its chunks' rows, in chunk order, and its ghost count
+    (its particles' images: ``image_offset`` of the last neighbourhood); a thread each."""
+    m = cuda.grid(1)
+    if m >= rows.shape[0]:
         return
+    out = rows[m]
+    first = m * per
     _start_row(out)
-    for c in range(part.shape[0]):
+    for c in range(m * cpm, (m + 1) * cpm):
         r = part[c]
         if r[RHO_MIN] < out[RHO_MIN]:
             out[RHO_MIN] = r[RHO_MIN]
@@ -213,28 +218,34 @@ def combine_checks(part, first, per, image_offset, out):
 
 
 class ParticleReduction:
-    """The buffers of the checks of one member of ``per`` particles at a time."""
+    """The buffers of the checks of ``members`` members of ``per`` particles each, all in
+    one pair of launches and one copy back."""
 
-    def __init__(self, per: int):
+    def __init__(self, per: int, members: int = 1):
+        from .stepping import chunking
+
         self.per = int(per)
-        self.chunk = max(64, int(math.ceil(math.sqrt(max(self.per, 1)))))
-        self.part = cuda.device_array((-(-self.per // self.chunk), ROW))
-        self.out = cuda.device_array(ROW)
+        self.chunk, self.cpm = chunking(self.per)
+        self.part = cuda.device_array((members * self.cpm, ROW))
+        self.rows = cuda.device_array((members, ROW))
 
-    def __call__(self, m: int, state, scheme, band, outside_distance: float) -> ParticleChecks:
-        """The checks of member m of the device state ``state`` (x, y, u, v, ln J) with the
-        masses, volumes, set A and ghost offsets of ``scheme`` (a DeviceScheme): one row
-        of ROW numbers copied back."""
-        first = m * self.per
+    def __call__(self, state, scheme, band, outside_distance: float) -> list[ParticleChecks]:
+        """Each member's checks of the device state ``state`` (x, y, u, v, ln J) with the
+        masses, volumes, set A and ghost offsets of ``scheme`` (a DeviceScheme)."""
         x, y, u, v, logj = state
         lo, hi = band
         check_chunks[launch(self.part.shape[0])](
-            first, self.per, self.chunk, x, y, u, v, logj, scheme.mass, scheme.dv0,
+            self.per, self.chunk, self.cpm, x, y, u, v, logj, scheme.mass, scheme.dv0,
             scheme.set_a, scheme.rho0, float(lo), float(hi), scheme.length, scheme.height,
             float(outside_distance), self.part)
-        combine_checks[1, 1](self.part, first, self.per, scheme.image_offset, self.out)
-        r = self.out.copy_to_host()
-        count = (lambda q: int(r[q]))
+        combine_checks[launch(self.rows.shape[0])](self.part, self.cpm, self.per,
+                                                   scheme.image_offset, self.rows)
+        return [self._checks(r) for r in self.rows.copy_to_host()]
+
+    def _checks(self, r) -> ParticleChecks:
+        def count(q):
+            return int(r[q])
+
         return ParticleChecks(
             rho_min=float(r[RHO_MIN]), rho_max=float(r[RHO_MAX]), density_outside=count(N_BAND),
             density_worst=count(WORST), speed2_max=float(r[SPEED2]), fastest=count(FASTEST),

@@ -92,5 +92,37 @@ def _largest(a, b):
     return b
 
 
-largest = cuda.reduce(_largest)
-"""largest(device_array, init=0.0): the maximum on the device, returned to the host."""
+larger = device(_largest)
+
+
+def chunking(per: int) -> tuple[int, int]:
+    """(chunk, chunks per member) of a reduction over members of ``per`` particles: chunks
+    of about sqrt(per), so both of its launches have a short loop."""
+    chunk = max(64, int(math.ceil(math.sqrt(max(per, 1)))))
+    return chunk, -(-per // chunk)
+
+
+@cuda.jit
+def member_max_chunks(per, chunk, cpm, values, part):
+    """part[m cpm + j] = the largest of member m's values in its chunk j (NaN winning;
+    0 for none: the values are squares)."""
+    c = cuda.grid(1)
+    if c < part.size:
+        first = (c // cpm) * per
+        j = c % cpm
+        best = 0.0
+        for k in range(j * chunk, min((j + 1) * chunk, per)):
+            best = larger(best, values[first + k])
+        part[c] = best
+
+
+@cuda.jit
+def member_max_combine(part, cpm, out):
+    """out[m] = the largest of member m's chunk maxima: every member's maximum in one
+    launch and one copy back, where a reduction per member would take a copy each."""
+    m = cuda.grid(1)
+    if m < out.size:
+        best = 0.0
+        for c in range(m * cpm, (m + 1) * cpm):
+            best = larger(best, part[c])
+        out[m] = best
