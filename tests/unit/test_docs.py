@@ -371,3 +371,16 @@ def test_record_figure_script_records_a_command_made_figure(tmp_path):
     assert run["overrides"] == {"numerics.particles_per_depth": 8}
     assert run["numerics"]["particles_per_depth"] == 8
     assert module.main([str(tmp_path / "absent.png"), "--case", "C47", "--command", "x"]) == 2
+
+
+def test_no_page_holds_a_control_character():
+    # a backslash sequence written through a non-raw Python string (\r, \a, \t, \b, \f, \v)
+    # becomes a control character and eats the TeX it began (\rho, \approx, \text, ...);
+    # read as bytes, since reading text turns a carriage return into a newline
+    texts = [p for p in (ROOT / "docs").rglob("*.md")] + [ROOT / "README.md",
+                                                           ROOT / "CHANGELOG.md",
+                                                           ROOT / "CONTRIBUTING.md"]
+    bad = re.compile(r"[\x00-\x0c\x0e-\x1f\r]")  # tabs too: no page uses one
+    found = {str(p.relative_to(ROOT)): [n for n, line in enumerate(
+        p.read_bytes().decode("utf-8").split("\n"), 1) if bad.search(line)] for p in texts}
+    assert not {k: v for k, v in found.items() if v}
