@@ -220,7 +220,8 @@ def whole_run(tiny, periods, threads):
         sloshsph.run(load_config("C47", keys), out=Path(folder) / "run", quiet=True, plot=False)
         wall = time.perf_counter() - start
         summary = json.loads((Path(folder) / "run" / "summary.json").read_text())
-    return (summary.get("n_fluid", "-"), wall, int(summary["steps"]), summary["status"],
+    return (summary.get("n_fluid", "-"), wall, float(summary.get("wall_time_s", wall)),
+            int(summary["steps"]), summary["status"],
             float(summary.get("simulated_time_s", 0.0)))
 
 
@@ -246,7 +247,10 @@ def whole_ensemble(members, tiny, seconds, threads):
                      sorted((Path(folder) / "ens").glob("*/summary.json"))]
     done = sum(s["status"] == "completed" for s in summaries)
     first = summaries[0] if summaries else {}
-    return first.get("n_fluid", "-"), wall, int(first.get("steps", 0)), done
+    # the members' loops ran together: the longest is the batched loop's time (outputs
+    # and watchdog included; each member's probes.png after its loop is not)
+    loop = max((float(s.get("wall_time_s", 0.0)) for s in summaries), default=0.0)
+    return first.get("n_fluid", "-"), wall, loop, int(first.get("steps", 0)), done
 
 
 def production_steps(tiny) -> int:
@@ -360,10 +364,12 @@ def main(argv=None) -> int:
         print(f"{label} gpu: {rows[-1][2:]}", flush=True)
     if usable and args.periods > 0 and clock.left() > 0:
         try:
-            n, wall, steps, status, simulated = whole_run(args.tiny, args.periods, args.threads)
-            rows.append(("whole run", "gpu", n, f"{1e3 * wall / max(steps, 1):.3f}", steps,
-                         f"{status}: {wall:.1f} s for {simulated:.4g} simulated s, "
-                         "outputs included (measured whole)"))
+            n, wall, loop, steps, status, simulated = whole_run(args.tiny, args.periods,
+                                                                args.threads)
+            rows.append(("whole run", "gpu", n, f"{1e3 * loop / max(steps, 1):.3f}", steps,
+                         f"{status}: the loop {loop:.1f} s (per step, outputs included), "
+                         f"{wall:.1f} s in all, for {simulated:.4g} simulated s (measured "
+                         "whole)"))
         except Exception as e:  # noqa: BLE001
             rows.append(("whole run", "gpu", "-", "-", "-", f"error: {type(e).__name__}: {e}"))
         print(f"whole run gpu: {rows[-1][2:]}", flush=True)
@@ -371,11 +377,12 @@ def main(argv=None) -> int:
         label = f"ensemble {members}"
         seconds = 0.005 if args.tiny else args.ensemble_seconds  # the simulator: two steps
         try:
-            n, wall, steps, done = whole_ensemble(members, args.tiny, seconds, args.threads)
-            rows.append((label, "gpu", n, f"{1e3 * wall / max(steps, 1):.3f}", steps,
-                         f"{done}/{members} completed: {wall:.1f} s for "
-                         f"{seconds:g} simulated s through `sloshsph ensemble` "
-                         "(measured whole, per batch step)"))
+            n, wall, loop, steps, done = whole_ensemble(members, args.tiny, seconds,
+                                                        args.threads)
+            rows.append((label, "gpu", n, f"{1e3 * loop / max(steps, 1):.3f}", steps,
+                         f"{done}/{members} completed: the members' loops {loop:.1f} s "
+                         f"(per batch step), {wall:.1f} s in all, for {seconds:g} simulated "
+                         "s through `sloshsph ensemble` (measured whole)"))
         except Exception as e:  # noqa: BLE001
             rows.append((label, "gpu", "-", "-", "-", f"error: {type(e).__name__}: {e}"))
         print(f"{label} gpu: {rows[-1][2:]}", flush=True)
