@@ -200,3 +200,16 @@ def test_usage_errors_exit_2(capsys, argv):
 def test_help_and_version_exit_0(capsys, argv):
     assert main(argv) == 0
     assert "sloshsph" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("module", ["sloshsph", "sloshsph.cli"])
+def test_python_dash_m_is_the_command(module):
+    import subprocess
+    import sys
+
+    from sloshsph.version import __version__
+
+    done = subprocess.run([sys.executable, "-m", module, "--version"], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert __version__ in done.stdout

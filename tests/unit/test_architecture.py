@@ -155,6 +155,7 @@ ALLOWED = {
     # provenance: the figures' records (docs), from the configuration alone
     "provenance": {"config"} | _BASE,
     "": {"api", "config", "io", "sweeps", "report", "provenance"} | _BASE,  # the public names
+    "__main__": {"cli"},  # python -m sloshsph: the command line alone
     # the cost before a run: arithmetic on a config with the integrators' time step rule;
     # its calibration drives a model (driver) for a second
     "cost": {"config", "integrators", "schemes", "driver", "version"},

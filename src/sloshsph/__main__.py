@@ -1,0 +1,7 @@
+"""``python -m sloshsph``: the ``sloshsph`` command."""
+
+import sys
+
+from sloshsph.cli import main
+
+sys.exit(main())
